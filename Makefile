@@ -1,0 +1,27 @@
+# Two commands do all set-up on a fresh machine (see README): `make figures` and `make test`.
+VENV := .venv
+SCALE ?= quick
+SEEDS ?= 0 1 2
+JOBS ?= 2
+RESULTS ?= results
+
+.PHONY: venv test figures bench clean-venv
+
+$(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
+	bash scripts/setup_venv.sh
+	touch $@
+
+venv: $(VENV)/.installed
+
+test: venv
+	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
+
+figures: venv
+	$(VENV)/bin/goalgan study --scale $(SCALE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
+
+bench: venv
+	EXTRAS=bench bash scripts/setup_venv.sh
+	$(VENV)/bin/python benchmarks/run.py
+
+clean-venv:
+	rm -rf $(VENV)

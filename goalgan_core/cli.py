@@ -1,0 +1,98 @@
+"""Command line: ``goalgan run ...`` trains one run into a run directory; ``goalgan show`` prints a
+run's metrics. Any user error prints one line ``goalgan: error: ...`` and exits with status 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from goalgan_core.config import ENVS, METHODS, PROFILES, SCALES
+from goalgan_core.errors import ConfigError, GoalGANError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        raise ConfigError(f"{message} (see 'goalgan {self.prog.split()[-1]} --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="goalgan", description="Goal GAN curricula (Florensa et al., ICML 2018).")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    run = sub.add_parser("run", help="train one run (one env, method and seed) into a run directory")
+    run.add_argument("--env", required=True, choices=ENVS, help="task")
+    run.add_argument("--method", default="goal-gan", choices=METHODS, help="goal generator")
+    run.add_argument("--seed", type=int, default=0, help="random seed")
+    run.add_argument("--scale", default="quick", choices=SCALES, help="budget: smoke (seconds), quick (minutes), paper")
+    run.add_argument("--profile", default="supplement", choices=PROFILES,
+                     help="hyperparameters: supplement (paper's supplement) or code (authors' code)")
+    run.add_argument("--dim", type=int, default=None, help="dimension N (point-nd only)")
+    run.add_argument("--maze-file", default=None, help="maze text file (env maze only)")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override a config value, e.g. --set trpo.max_kl=0.02 (repeatable)")
+    run.add_argument("--out", required=True, help="run directory to create (or to continue with --resume)")
+    run.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    show = sub.add_parser("show", help="print the metrics of a run directory")
+    show.add_argument("run_dir")
+    return parser
+
+
+def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r} must look like section.key=value, e.g. --set trpo.max_kl=0.02")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "run":
+            return _run(args)
+        if args.command == "show":
+            return _show(args)
+        build_parser().print_help()
+        return 2
+    except GoalGANError as err:
+        print(f"goalgan: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("goalgan: interrupted; finished iterations are saved, continue with --resume", file=sys.stderr)
+        return 130
+
+
+def _run(args: argparse.Namespace) -> int:
+    from goalgan_core.config import build_config
+    from goalgan_core.experiment import run_experiment
+
+    cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
+                       dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
+    if cfg.env.name == "maze":
+        from goalgan_core.envs.registry import make_task
+
+        make_task(cfg.env, cfg.eval)  # parse the maze file before creating the run directory
+    metrics = run_experiment(cfg, args.out, resume=args.resume, progress=not args.no_progress)
+    last = metrics.iloc[-1]
+    print(f"{args.out}: {int(last['outer_iteration'])} outer iterations, coverage {last['coverage']:.3f}, "
+          f"{int(last['env_steps'])} env steps, {last['wall_time_s']:.1f} s")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from goalgan_core.results import RunStore
+
+    store = RunStore(args.run_dir)
+    store.read_manifest()
+    metrics = store.read_metrics()
+    cols = [c for c in ("outer_iteration", "coverage", "env_steps", "wall_time_s", "frac_low", "frac_goid",
+                        "frac_high", "replay_size") if c in metrics]
+    print(metrics[cols].to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,487 @@
+"""Hyperparameters: frozen, validated dataclasses, one per component, composed into ExperimentConfig.
+
+Two *profiles* give the algorithmic values (``../SPEC`` §2, restated in the README):
+
+* ``supplement`` (default): the values written in the paper's supplement (B.3-B.5, A.1):
+  policy 32-32 tanh, gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration, 400-step
+  episodes with up to 5 m/s^2, generator 128-128 / discriminator 256-256 ReLU, 200 GAN
+  iterations, unit-variance goal noise, replay novelty radius = the success epsilon, LSGAN
+  constants a=-1, b=1, c=0.
+* ``code``: the values of the authors' code (rllab-curriculum): per environment, e.g. point maze
+  policy 64-64 with fixed std, gamma 0.99 / lambda 1, 20 000 steps per TRPO iteration, generator
+  256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
+  radius 0.3, on-policy states into the replay, c=1; N-dim: 200-step episodes, 2 m/s^2, labels from
+  3 new rollouts.
+
+Three *scales* set only budgets: ``smoke`` (seconds, CI), ``quick`` (minutes on a laptop core),
+``paper`` (the paper's budgets). Resolution order: field defaults <- profile <- scale <- ``--set``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from goalgan_core.errors import ConfigError
+
+ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd")
+METHODS = ("goal-gan", "uniform")
+PROFILES = ("supplement", "code")
+SCALES = ("smoke", "quick", "paper")
+
+
+def _check(cond: bool, message: str) -> None:
+    if not cond:
+        raise ConfigError(message)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The goal-reaching task."""
+
+    name: str = "point-maze"
+    """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file) or point-nd."""
+    dim: int = 2
+    """Dimension N of the point mass (point-nd only; mazes are 2-D)."""
+    maze_file: Optional[str] = None
+    """Path of a maze text file (env 'maze' only): '#' wall, '.' free, 'S' start."""
+    horizon: int = 400
+    """Training episode length T in steps (the episode also ends on success)."""
+    eval_horizon: int = 400
+    """Episode length used by the coverage evaluation."""
+    accel_max: float = 5.0
+    """Largest acceleration per dimension in m/s^2 (policy output in [-1, 1] is scaled by it)."""
+    v_max: float = 5.0
+    """Speed limit per dimension in m/s."""
+    epsilon: Optional[float] = None
+    """Success radius in goal space; None = the task's default (0.3 maze, 0.3*sqrt(N/2) N-dim)."""
+
+    def __post_init__(self) -> None:
+        _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
+        _check(2 <= self.dim <= 10, f"env.dim={self.dim} is out of range; use 2..10")
+        _check(self.name != "maze" or self.maze_file is not None,
+               "env 'maze' needs a maze file; pass --maze-file FILE")
+        _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")
+        _check(self.eval_horizon >= 1, f"env.eval_horizon={self.eval_horizon} must be >= 1")
+        _check(self.accel_max > 0, f"env.accel_max={self.accel_max} must be > 0")
+        _check(self.v_max > 0, f"env.v_max={self.v_max} must be > 0")
+        _check(self.epsilon is None or self.epsilon > 0, f"env.epsilon={self.epsilon} must be > 0")
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Gaussian MLP policy pi(a | s, g); the goal is appended to the observation."""
+
+    hidden_sizes: tuple[int, ...] = (32, 32)
+    """Hidden layer widths (tanh units)."""
+    init_std: float = 1.0
+    """Initial standard deviation of the state-independent Gaussian."""
+    learn_std: bool = True
+    """Learn the log-std (False keeps it at init_std, as some of the authors' runs)."""
+
+    def __post_init__(self) -> None:
+        _check(len(self.hidden_sizes) >= 1 and all(h >= 1 for h in self.hidden_sizes),
+               f"policy.hidden_sizes={self.hidden_sizes} must be one or more positive widths")
+        _check(self.init_std > 0, f"policy.init_std={self.init_std} must be > 0")
+
+
+@dataclass(frozen=True)
+class TRPOConfig:
+    """TRPO with GAE (rllab defaults where the paper is silent)."""
+
+    max_kl: float = 0.01
+    """KL step size delta: mean KL(old || new) <= max_kl after each update."""
+    cg_iters: int = 10
+    """Conjugate-gradient iterations for the natural-gradient direction."""
+    cg_damping: float = 1e-5
+    """Damping added to the Fisher-vector product (rllab reg_coeff)."""
+    backtrack_ratio: float = 0.8
+    """Line-search shrink factor."""
+    max_backtracks: int = 15
+    """Line-search steps before the update is rolled back."""
+    gamma: float = 0.998
+    """Discount factor."""
+    gae_lambda: float = 0.995
+    """GAE lambda."""
+    batch_size: int = 100
+    """Size of one TRPO batch, complete episodes only, in units of batch_unit."""
+    batch_unit: str = "episodes"
+    """'episodes' (supplement: 100 episodes) or 'steps' (code: 20 000 steps)."""
+    inner_iterations: int = 5
+    """TRPO iterations per outer iteration ('update_policy')."""
+    n_envs: int = 128
+    """Episodes stepped side by side in the batched collector (speed only, not results-relevant
+    beyond the random stream)."""
+
+    def __post_init__(self) -> None:
+        _check(0 < self.max_kl < 1, f"trpo.max_kl={self.max_kl} must be in (0, 1)")
+        _check(self.cg_iters >= 1, f"trpo.cg_iters={self.cg_iters} must be >= 1")
+        _check(self.cg_damping >= 0, f"trpo.cg_damping={self.cg_damping} must be >= 0")
+        _check(0 < self.backtrack_ratio < 1, f"trpo.backtrack_ratio={self.backtrack_ratio} must be in (0, 1)")
+        _check(self.max_backtracks >= 1, f"trpo.max_backtracks={self.max_backtracks} must be >= 1")
+        _check(0 < self.gamma <= 1, f"trpo.gamma={self.gamma} must be in (0, 1]")
+        _check(0 <= self.gae_lambda <= 1, f"trpo.gae_lambda={self.gae_lambda} must be in [0, 1]")
+        _check(self.batch_unit in ("episodes", "steps"),
+               f"trpo.batch_unit={self.batch_unit!r} is unknown; use 'episodes' or 'steps'")
+        _check(self.batch_size >= 2, f"trpo.batch_size={self.batch_size} must be >= 2")
+        _check(self.inner_iterations >= 1, f"trpo.inner_iterations={self.inner_iterations} must be >= 1")
+        _check(self.n_envs >= 1, f"trpo.n_envs={self.n_envs} must be >= 1")
+
+
+@dataclass(frozen=True)
+class GoalsConfig:
+    """Goal generation: Goal GAN (SPEC §1.2-§1.7), labels, replay; shared by all generators."""
+
+    n_new_goals: int = 200
+    """Goals drawn from the generator per outer iteration (2/3 of the list)."""
+    n_old_goals: int = 100
+    """Goals drawn from the replay buffer per outer iteration (1/3 of the list)."""
+    r_min: float = 0.1
+    """GOID lower bound on the estimated success probability."""
+    r_max: float = 0.9
+    """GOID upper bound."""
+    min_attempts: int = 2
+    """A goal is labelled only if it was attempted at least this often."""
+    label_source: str = "trpo"
+    """'trpo': labels from the policy-update rollouts (supplement C, "ours");
+    'rollouts': from label_rollouts new rollouts of the updated policy ("true label")."""
+    label_rollouts: int = 3
+    """Rollouts per goal when label_source='rollouts'."""
+    noise_dim: int = 4
+    """Dimension of the generator's standard-normal input z."""
+    generator_hidden: tuple[int, ...] = (128, 128)
+    """Generator hidden widths (ReLU), tanh output."""
+    discriminator_hidden: tuple[int, ...] = (256, 256)
+    """Discriminator hidden widths, linear scalar output."""
+    discriminator_leaky_slope: float = 0.0
+    """Negative slope of the discriminator's leaky ReLU (0 = ReLU; the code uses 0.1)."""
+    lr: float = 1e-3
+    """RMSProp learning rate for both networks."""
+    gan_batch_size: int = 64
+    """Labelled goals (and as many generated goals) per discriminator step."""
+    gan_iterations: int = 200
+    """GAN iterations (1 D step + 1 G step) per outer iteration."""
+    pretrain_iterations: int = 200
+    """GAN iterations on the states visited by the initial policy (all labels 1)."""
+    init_states: int = 10000
+    """Goal-space states of the initial policy collected for the GAN initialisation."""
+    goal_noise: float = 1.0
+    """Std of the Gaussian noise added to each generated goal (supplement: unit variance)."""
+    lsgan_a: float = -1.0
+    """LSGAN target of D for generated and non-GOID goals."""
+    lsgan_b: float = 1.0
+    """LSGAN target of D for GOID goals."""
+    lsgan_c: float = 0.0
+    """LSGAN target the generator pushes D(G(z)) to (paper 0, code 1)."""
+    replay_radius: Optional[float] = None
+    """Novelty radius delta of the replay buffer; None = the task's success epsilon."""
+    replay_on_policy: int = 0
+    """Goal-space states visited by the current policy added to the replay each iteration
+    (code: 10 000 in mazes; 0 = off)."""
+
+    def __post_init__(self) -> None:
+        _check(self.n_new_goals >= 1, f"goals.n_new_goals={self.n_new_goals} must be >= 1")
+        _check(self.n_old_goals >= 0, f"goals.n_old_goals={self.n_old_goals} must be >= 0")
+        _check(0 <= self.r_min < self.r_max <= 1,
+               f"goals.r_min={self.r_min}, goals.r_max={self.r_max}: need 0 <= r_min < r_max <= 1")
+        _check(self.min_attempts >= 1, f"goals.min_attempts={self.min_attempts} must be >= 1")
+        _check(self.label_source in ("trpo", "rollouts"),
+               f"goals.label_source={self.label_source!r} is unknown; use 'trpo' or 'rollouts'")
+        _check(self.label_rollouts >= 1, f"goals.label_rollouts={self.label_rollouts} must be >= 1")
+        _check(self.noise_dim >= 1, f"goals.noise_dim={self.noise_dim} must be >= 1")
+        for name in ("generator_hidden", "discriminator_hidden"):
+            sizes = getattr(self, name)
+            _check(len(sizes) >= 1 and all(h >= 1 for h in sizes),
+                   f"goals.{name}={sizes} must be one or more positive widths")
+        _check(0 <= self.discriminator_leaky_slope < 1,
+               f"goals.discriminator_leaky_slope={self.discriminator_leaky_slope} must be in [0, 1)")
+        _check(self.lr > 0, f"goals.lr={self.lr} must be > 0")
+        _check(self.gan_batch_size >= 1, f"goals.gan_batch_size={self.gan_batch_size} must be >= 1")
+        _check(self.gan_iterations >= 0, f"goals.gan_iterations={self.gan_iterations} must be >= 0")
+        _check(self.pretrain_iterations >= 0, f"goals.pretrain_iterations={self.pretrain_iterations} must be >= 0")
+        _check(self.init_states >= 1, f"goals.init_states={self.init_states} must be >= 1")
+        _check(self.goal_noise >= 0, f"goals.goal_noise={self.goal_noise} must be >= 0")
+        _check(self.lsgan_a != self.lsgan_b, "goals.lsgan_a and goals.lsgan_b must differ")
+        _check(self.replay_radius is None or self.replay_radius > 0,
+               f"goals.replay_radius={self.replay_radius} must be > 0")
+        _check(self.replay_on_policy >= 0, f"goals.replay_on_policy={self.replay_on_policy} must be >= 0")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Coverage evaluation (SPEC §1.10)."""
+
+    cell_resolution: int = 4
+    """Mazes: test goals at the centres of a k x k grid inside each free cell."""
+    n_goals: int = 100
+    """N-dim point mass: number of fixed test goals drawn uniformly from the feasible region."""
+    n_rollouts: int = 3
+    """Rollouts per test goal (stochastic policy)."""
+
+    def __post_init__(self) -> None:
+        _check(self.cell_resolution >= 1, f"eval.cell_resolution={self.cell_resolution} must be >= 1")
+        _check(self.n_goals >= 1, f"eval.n_goals={self.n_goals} must be >= 1")
+        _check(self.n_rollouts >= 1, f"eval.n_rollouts={self.n_rollouts} must be >= 1")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The outer loop and its bookkeeping."""
+
+    method: str = "goal-gan"
+    """Goal generator: goal-gan or uniform."""
+    seed: int = 0
+    """Seed of every random stream of the run."""
+    outer_iterations: int = 300
+    """Outer iterations (the x-axis of every learning curve)."""
+    checkpoint_every: int = 10
+    """Keep a policy checkpoint every this many outer iterations (and at the last one)."""
+    profile: str = "supplement"
+    """Hyperparameter profile the config was built from (informational)."""
+    scale: str = "paper"
+    """Budget scale the config was built from (informational)."""
+
+    def __post_init__(self) -> None:
+        _check(self.method in METHODS, f"run.method={self.method!r} is unknown; choose one of {', '.join(METHODS)}")
+        _check(self.outer_iterations >= 1, f"run.outer_iterations={self.outer_iterations} must be >= 1")
+        _check(self.checkpoint_every >= 1, f"run.checkpoint_every={self.checkpoint_every} must be >= 1")
+        _check(self.profile in PROFILES, f"run.profile={self.profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+        _check(self.scale in SCALES, f"run.scale={self.scale!r} is unknown; choose one of {', '.join(SCALES)}")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """Everything a run needs; stored in full in each run directory's config.json."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    trpo: TRPOConfig = field(default_factory=TRPOConfig)
+    goals: GoalsConfig = field(default_factory=GoalsConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    run: RunConfig = field(default_factory=RunConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
+        """Rebuild (and re-validate) a config from ``to_dict`` output."""
+        sections = {}
+        for f in dataclasses.fields(cls):
+            section_cls = _section_class(f.name)
+            raw = data.get(f.name, {})
+            if not isinstance(raw, dict):
+                raise ConfigError(f"config section {f.name!r} must be a mapping, got {type(raw).__name__}")
+            known = {sf.name for sf in dataclasses.fields(section_cls)}
+            unknown = set(raw) - known
+            if unknown:
+                raise ConfigError(f"unknown key {f.name}.{sorted(unknown)[0]}; known keys: {', '.join(sorted(known))}")
+            hints = typing.get_type_hints(section_cls)
+            values = {k: _from_json(v, hints[k], f"{f.name}.{k}") for k, v in raw.items()}
+            sections[f.name] = section_cls(**values)
+        return cls(**sections)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+
+def _section_class(name: str) -> type:
+    return typing.get_type_hints(ExperimentConfig)[name]
+
+
+def _from_json(value: Any, tp: Any, key: str) -> Any:
+    """Convert a JSON value (lists for tuples) to the field type, with a clear error."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Union:  # Optional[X]
+        if value is None:
+            return None
+        return _from_json(value, [a for a in args if a is not type(None)][0], key)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{key}={value!r} must be a list of integers, e.g. {key}=64,64")
+        return tuple(_from_json(v, args[0], key) for v in value)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}={value!r} must be true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(f"{key}={value!r} must be an integer")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"{key}={value!r} must be a finite number")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}={value!r} must be a string")
+        return value
+    raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover - programming error
+
+
+def parse_value(text: str, tp: Any, key: str) -> Any:
+    """Parse a ``--set section.key=value`` string into the field's type."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Union:
+        if text.lower() in ("none", "null", ""):
+            return None
+        return parse_value(text, [a for a in args if a is not type(None)][0], key)
+    if origin is tuple:
+        parts = [p for p in text.replace("(", "").replace(")", "").split(",") if p.strip()]
+        return tuple(parse_value(p.strip(), args[0], key) for p in parts)
+    if tp is bool:
+        if text.lower() in ("true", "1", "yes"):
+            return True
+        if text.lower() in ("false", "0", "no"):
+            return False
+        raise ConfigError(f"{key}={text!r} must be true or false")
+    if tp is int:
+        try:
+            return int(text)
+        except ValueError:
+            raise ConfigError(f"{key}={text!r} must be an integer") from None
+    if tp is float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise ConfigError(f"{key}={text!r} must be a number") from None
+        if not math.isfinite(value):
+            raise ConfigError(f"{key}={text!r} must be a finite number")
+        return value
+    return text
+
+
+# --------------------------------------------------------------------------- profiles and scales
+
+
+def profile_values(profile: str, env: str) -> dict[str, Any]:
+    """Algorithmic values of a profile for an environment, as dotted keys."""
+    if profile == "supplement":
+        return {
+            "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 5.0,
+            "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
+            "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
+            "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
+            "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
+            "goals.discriminator_leaky_slope": 0.0,
+            "goals.gan_iterations": 200, "goals.pretrain_iterations": 200,
+            "goals.goal_noise": 1.0, "goals.replay_radius": None, "goals.replay_on_policy": 0,
+            "goals.lsgan_c": 0.0, "goals.label_source": "trpo",
+            "eval.n_rollouts": 3,
+        }
+    if profile == "code":
+        common = {
+            "trpo.batch_size": 20000, "trpo.batch_unit": "steps",
+            "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
+            "goals.discriminator_leaky_slope": 0.1,
+            "goals.goal_noise": 0.5, "goals.replay_radius": 0.3, "goals.lsgan_c": 1.0,
+        }
+        if env == "point-nd":
+            return {**common,
+                    "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
+                    "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
+                    "trpo.gamma": 0.995, "trpo.gae_lambda": 1.0,
+                    "goals.gan_iterations": 100, "goals.pretrain_iterations": 30,
+                    "goals.replay_on_policy": 0, "goals.label_source": "rollouts",
+                    "eval.n_goals": 50, "eval.n_rollouts": 1}
+        return {**common,
+                "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 4.8,
+                "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
+                "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
+                "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
+                "goals.replay_on_policy": 10000, "goals.label_source": "trpo",
+                "eval.n_rollouts": 3}
+    raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+
+
+def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
+    """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
+    episodes = base["trpo.batch_unit"] == "episodes"
+    batch = int(base["trpo.batch_size"])
+    if scale == "paper":
+        return {"run.outer_iterations": 100 if env == "point-nd" else 300}
+    if scale == "quick":
+        return {
+            "run.outer_iterations": 40 if env == "point-nd" else 60,
+            "trpo.batch_size": max(2, batch // 2),
+            "goals.gan_iterations": min(int(base["goals.gan_iterations"]), 100),
+            "goals.pretrain_iterations": min(int(base["goals.pretrain_iterations"]), 100),
+            "goals.init_states": 5000,
+            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 2000),
+            "run.checkpoint_every": 10,
+        }
+    if scale == "smoke":
+        return {
+            "run.outer_iterations": 4,
+            "trpo.inner_iterations": 2,
+            "trpo.batch_size": 30 if episodes else 6000,
+            "goals.n_new_goals": 40, "goals.n_old_goals": 20,
+            "goals.gan_iterations": 30, "goals.pretrain_iterations": 30,
+            "goals.init_states": 1000,
+            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 500),
+            "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2,
+            "run.checkpoint_every": 2,
+        }
+    raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+
+
+def build_config(
+    env: str = "point-maze",
+    method: str = "goal-gan",
+    seed: int = 0,
+    scale: str = "quick",
+    profile: str = "supplement",
+    dim: Optional[int] = None,
+    maze_file: Optional[str] = None,
+    overrides: Optional[dict[str, str]] = None,
+) -> ExperimentConfig:
+    """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config."""
+    if env not in ENVS:
+        raise ConfigError(f"env {env!r} is unknown; choose one of {', '.join(ENVS)}")
+    if profile not in PROFILES:
+        raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+    if scale not in SCALES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    if dim is not None and env != "point-nd":
+        raise ConfigError(f"--dim is only for env point-nd (got env {env!r}); drop --dim")
+    if maze_file is not None and env != "maze":
+        raise ConfigError(f"--maze-file is only for env 'maze' (got env {env!r}); use --env maze")
+    values = profile_values(profile, env)
+    values.update(scale_values(scale, env, values))
+    values.update({"env.name": env, "run.method": method, "run.seed": seed,
+                   "run.scale": scale, "run.profile": profile})
+    if dim is not None:
+        values["env.dim"] = dim
+    if maze_file is not None:
+        values["env.maze_file"] = maze_file
+    data: dict[str, dict[str, Any]] = {f.name: {} for f in dataclasses.fields(ExperimentConfig)}
+    for key, value in values.items():
+        section, name = key.split(".")
+        data[section][name] = value
+    for key, text in (overrides or {}).items():
+        section, name, tp = resolve_key(key)
+        data[section][name] = parse_value(text, tp, key)
+    return ExperimentConfig.from_dict(data)
+
+
+def resolve_key(key: str) -> tuple[str, str, Any]:
+    """Check a dotted ``section.key`` and return (section, key, field type)."""
+    sections = {f.name for f in dataclasses.fields(ExperimentConfig)}
+    if key.count(".") != 1:
+        raise ConfigError(f"--set key {key!r} must look like section.key, e.g. trpo.max_kl "
+                          f"(sections: {', '.join(sorted(sections))})")
+    section, name = key.split(".")
+    if section not in sections:
+        raise ConfigError(f"--set key {key!r}: unknown section {section!r}; choose one of {', '.join(sorted(sections))}")
+    hints = typing.get_type_hints(_section_class(section))
+    if name not in hints:
+        raise ConfigError(f"--set key {key!r}: unknown key {name!r}; known keys of {section}: {', '.join(sorted(hints))}")
+    return section, name, hints[name]

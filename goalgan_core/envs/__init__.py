@@ -1,0 +1,11 @@
+"""Goal-conditioned environments: batched tasks plus their gymnasium registrations."""
+
+from goalgan_core.envs.base import GoalTask
+from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
+from goalgan_core.envs.point_mass import PointMassTask
+from goalgan_core.envs.registry import ENV_IDS, make_task, register_envs
+
+register_envs()
+
+__all__ = ["GoalTask", "Maze", "PointMassTask", "ENV_IDS", "load_maze_file", "make_task", "parse_maze",
+           "register_envs"]

@@ -1,0 +1,63 @@
+"""The batched goal-task interface every environment implements.
+
+A ``GoalTask`` is a vector of independent episodes stepped together: the batch axis is the
+episode axis. It owns the goal space (box, feasibility, success radius, coverage test goals);
+the rollout collector, the coverage evaluation and the gymnasium wrappers are written against it,
+so a new agent (the Ant) only has to implement these methods.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+
+class GoalTask(ABC):
+    """Batched goal-conditioned task; arrays have the episode batch as their first axis."""
+
+    name: str
+    obs_dim: int
+    goal_dim: int
+    action_dim: int
+    horizon: int
+    eval_horizon: int
+    epsilon: float
+    goal_low: np.ndarray
+    goal_high: np.ndarray
+
+    @abstractmethod
+    def reset_batch(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Initial states of n episodes, shape (n, state_dim)."""
+
+    @abstractmethod
+    def step_batch(self, state: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Advance every episode one step; return (next_state, alive); alive=False ends an
+        episode as a failure (e.g. the Ant falling over). Actions are clipped to [-1, 1]."""
+
+    @abstractmethod
+    def observe(self, state: np.ndarray) -> np.ndarray:
+        """Agent observation (without the goal), shape (n, obs_dim)."""
+
+    @abstractmethod
+    def achieved_goal(self, state: np.ndarray) -> np.ndarray:
+        """Goal-space projection f(s), shape (n, goal_dim)."""
+
+    @abstractmethod
+    def is_feasible(self, goals: np.ndarray) -> np.ndarray:
+        """True for goals inside the feasible set (vectorised over the batch)."""
+
+    @abstractmethod
+    def test_goals(self) -> np.ndarray:
+        """The fixed set of feasible goals over which coverage is measured."""
+
+    def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        """Success indicator: within epsilon of a *feasible* goal (SPEC §1.9 only_feasible)."""
+        achieved = np.asarray(achieved, dtype=np.float64)
+        desired = np.asarray(desired, dtype=np.float64)
+        close = np.linalg.norm(achieved - desired, axis=-1) < self.epsilon
+        return close & self.is_feasible(desired)
+
+    def sample_goal_box(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Goals uniform over the whole goal box (feasible or not)."""
+        return rng.uniform(self.goal_low, self.goal_high, size=(n, self.goal_dim))

@@ -1,0 +1,28 @@
+"""Maze layouts shipped with goalgan, as data in the maze text format (see maze.py).
+
+Rows are listed top (largest y) to bottom; '#' wall, '.' free, 'S' start; ';' starts a comment
+line and 'cell_size = 2.0' sets the cell size.
+"""
+
+U_MAZE = """\
+; U-maze of SPEC §3.3/§3.4 (rllab-curriculum maze_id=0), 2 m cells, start at the origin.
+cell_size = 2.0
+#####
+#...#
+###.#
+#S..#
+#####
+"""
+
+MULTI_PATH_MAZE = """\
+; Multi-path maze: SPEC §3.5 placeholder layout (the paper's layout was not recovered).
+; Every free cell is reachable from the start along at least two routes.
+cell_size = 2.0
+#######
+#.....#
+#.#.#.#
+#.....#
+#.#.#.#
+#..S..#
+#######
+"""

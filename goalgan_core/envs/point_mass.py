@@ -1,0 +1,116 @@
+"""Batched point mass: an N-dimensional double integrator, in a maze or in a box.
+
+State ``s = (p, v)`` with ``p, v`` in R^N, time step ``DT = 0.02`` s. One step (SPEC §3.4/§3.6):
+
+    a  = clip(action, -1, 1) * accel_max
+    v' = clip(v + a * DT, -v_max, v_max)
+    p' = p + v' * DT, then
+         box:  p' = clip(p', position_low, position_high)   (the faces act as walls)
+         maze: p' = p where p' would lie in a wall cell      (the step is undone, velocity kept,
+                                                              as the authors' MANUAL_COLLISION)
+
+Episodes start at rest at the start position. The goal space is the position space.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from goalgan_core.envs.base import GoalTask
+from goalgan_core.envs.maze import Maze
+
+DT = 0.02
+"""Simulation time step in seconds (supplement B.3)."""
+
+TEST_GOAL_SEED = 2018
+"""Seed of the fixed random test-goal set of box tasks, shared by every run and method."""
+
+
+class PointMassTask(GoalTask):
+    """Point mass with goals in position space; walls from a ``Maze`` or a feasible box."""
+
+    def __init__(
+        self,
+        name: str,
+        dim: int,
+        goal_low: np.ndarray,
+        goal_high: np.ndarray,
+        epsilon: float,
+        horizon: int,
+        eval_horizon: int,
+        accel_max: float,
+        v_max: float,
+        maze: Maze | None = None,
+        feasible_low: np.ndarray | None = None,
+        feasible_high: np.ndarray | None = None,
+        start: np.ndarray | None = None,
+        eval_cell_resolution: int = 4,
+        eval_n_goals: int = 100,
+    ) -> None:
+        if (maze is None) == (feasible_low is None):
+            raise ValueError("give exactly one of maze or feasible_low/feasible_high")
+        self.name = name
+        self.dim = dim
+        self.goal_dim = dim
+        self.action_dim = dim
+        self.obs_dim = 2 * dim
+        self.goal_low = np.asarray(goal_low, dtype=np.float64)
+        self.goal_high = np.asarray(goal_high, dtype=np.float64)
+        self.epsilon = float(epsilon)
+        self.horizon = int(horizon)
+        self.eval_horizon = int(eval_horizon)
+        self.accel_max = float(accel_max)
+        self.v_max = float(v_max)
+        self.maze = maze
+        self.feasible_low = None if feasible_low is None else np.asarray(feasible_low, dtype=np.float64)
+        self.feasible_high = None if feasible_high is None else np.asarray(feasible_high, dtype=np.float64)
+        self.start = np.zeros(dim) if start is None else np.asarray(start, dtype=np.float64)
+        self.eval_cell_resolution = eval_cell_resolution
+        self.eval_n_goals = eval_n_goals
+
+    # ------------------------------------------------------------------ dynamics
+    def reset_batch(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        state = np.zeros((n, 2 * self.dim))
+        state[:, : self.dim] = self.start
+        return state
+
+    def step_batch(self, state: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = self.dim
+        p, v = state[:, :d], state[:, d:]
+        a = np.clip(action, -1.0, 1.0) * self.accel_max
+        v_new = np.clip(v + a * DT, -self.v_max, self.v_max)
+        p_new = p + v_new * DT
+        if self.maze is not None:
+            blocked = ~self.maze.is_free(p_new)
+            p_new[blocked] = p[blocked]
+        else:
+            p_new = np.clip(p_new, self.feasible_low, self.feasible_high)
+        return np.concatenate([p_new, v_new], axis=1), np.ones(len(state), dtype=bool)
+
+    def observe(self, state: np.ndarray) -> np.ndarray:
+        return state
+
+    def achieved_goal(self, state: np.ndarray) -> np.ndarray:
+        return state[:, : self.dim]
+
+    # ------------------------------------------------------------------ goal space
+    def is_feasible(self, goals: np.ndarray) -> np.ndarray:
+        goals = np.asarray(goals, dtype=np.float64)
+        if self.maze is not None:
+            return self.maze.is_free(goals)
+        return np.all((goals >= self.feasible_low) & (goals <= self.feasible_high), axis=-1)
+
+    def test_goals(self) -> np.ndarray:
+        if self.maze is not None:
+            return self.maze.cell_grid(self.eval_cell_resolution)
+        rng = np.random.default_rng(TEST_GOAL_SEED)
+        return rng.uniform(self.feasible_low, self.feasible_high, size=(self.eval_n_goals, self.dim))
+
+    def sample_feasible(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Goals uniform over the feasible set (a maze's free cells, or the feasible box)."""
+        if self.maze is None:
+            return rng.uniform(self.feasible_low, self.feasible_high, size=(n, self.dim))
+        centres = self.maze.free_cell_centres()
+        cells = centres[rng.integers(len(centres), size=n)]
+        half = self.maze.cell_size / 2
+        return cells + rng.uniform(-half, half, size=(n, 2))

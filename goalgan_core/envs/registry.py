@@ -1,0 +1,84 @@
+"""Task factory (config -> GoalTask) and the gymnasium registrations.
+
+Registered ids (single env with Dict observations; ``gymnasium.make_vec`` gives the batched one):
+
+* ``goalgan/PointMaze-v0``      point mass in the U-maze (SPEC §3.3/§3.4)
+* ``goalgan/MultiPathMaze-v0``  point mass in the multi-path maze (SPEC §3.5 placeholder layout)
+* ``goalgan/Maze-v0``           point mass in a user maze: ``gymnasium.make(..., maze_file=F)``
+* ``goalgan/PointND-v0``        N-dim point mass (SPEC §3.6): ``gymnasium.make(..., dim=N)``
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+
+from goalgan_core.config import EnvConfig, EvalConfig
+from goalgan_core.envs.maps import MULTI_PATH_MAZE, U_MAZE
+from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
+from goalgan_core.envs.point_mass import PointMassTask
+
+MAZE_EPSILON = 0.3
+"""Success radius of the point-mass mazes (authors' point-maze launchers, SPEC §2)."""
+
+NDIM_GOAL_HALF_WIDTH = 5.0
+"""N-dim goal box [-5, 5]^N."""
+
+NDIM_FEASIBLE_HALF_WIDTHS = (1.0, 5.0, 0.3)
+"""N-dim feasible box half-widths: x1 in [-1, 1], x2 in [-5, 5], the rest in [-0.3, 0.3]."""
+
+
+def ndim_epsilon(dim: int) -> float:
+    """Success radius of the N-dim point mass, 0.3 * sqrt(N / 2) (SPEC §3.6)."""
+    return 0.3 * math.sqrt(dim / 2)
+
+
+def load_maze(env: EnvConfig) -> Maze:
+    if env.name == "point-maze":
+        return parse_maze(U_MAZE, source="u_maze")
+    if env.name == "multi-path-maze":
+        return parse_maze(MULTI_PATH_MAZE, source="multi_path_maze")
+    return load_maze_file(env.maze_file)
+
+
+def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> PointMassTask:
+    """Build the batched task an ``EnvConfig`` describes."""
+    evaluation = evaluation or EvalConfig()
+    common = dict(horizon=env.horizon, eval_horizon=env.eval_horizon, accel_max=env.accel_max,
+                  v_max=env.v_max, eval_cell_resolution=evaluation.cell_resolution,
+                  eval_n_goals=evaluation.n_goals)
+    if env.name == "point-nd":
+        n = env.dim
+        half = np.array([NDIM_FEASIBLE_HALF_WIDTHS[min(i, 2)] for i in range(n)])
+        return PointMassTask(
+            name=f"point-nd-{n}", dim=n,
+            goal_low=-NDIM_GOAL_HALF_WIDTH * np.ones(n), goal_high=NDIM_GOAL_HALF_WIDTH * np.ones(n),
+            epsilon=env.epsilon or ndim_epsilon(n), feasible_low=-half, feasible_high=half, **common)
+    maze = load_maze(env)
+    return PointMassTask(name=env.name if env.name != "maze" else maze.name, dim=2,
+                         goal_low=maze.low, goal_high=maze.high,
+                         epsilon=env.epsilon or MAZE_EPSILON, maze=maze, **common)
+
+
+ENV_IDS = {
+    "goalgan/PointMaze-v0": "point-maze",
+    "goalgan/MultiPathMaze-v0": "multi-path-maze",
+    "goalgan/Maze-v0": "maze",
+    "goalgan/PointND-v0": "point-nd",
+}
+
+
+def register_envs() -> None:
+    """Register every goalgan env with gymnasium (idempotent)."""
+    for env_id, name in ENV_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point="goalgan_core.envs.gym_env:GoalGANEnv",
+            vector_entry_point="goalgan_core.envs.gym_env:GoalGANVectorEnv",
+            max_episode_steps=EnvConfig().horizon,
+            kwargs={"name": name},
+        )

@@ -1,0 +1,230 @@
+"""The outer loop of Generative Goal Learning (paper Algorithm 1), wiring task, learner, goals.
+
+One outer iteration (SPEC §1.2, authors' order):
+1. goals = generator.sample()          (Goal GAN: 200 from G(z) + noise, 100 from the replay)
+2. 5 TRPO iterations on episodes whose goals come from that list
+3. labels: R̄^g from the pooled TRPO rollouts (goals attempted >= 2 times), GOID = R_min..R_max
+4. generator.update(labels)            (Goal GAN: 200 GAN iterations, replay update)
+5. coverage over the test goals (logging only; drawn from its own random stream)
+Iteration 0 is the coverage of the initial policy; before it, the generator is initialised on
+goal-space states the initial policy visits (SPEC §1.7).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from goalgan_core.config import ExperimentConfig
+from goalgan_core.envs.registry import make_task
+from goalgan_core.evaluation import Coverage, evaluate_coverage
+from goalgan_core.goals import make_generator
+from goalgan_core.goals.labels import goid_labels, label_fractions
+from goalgan_core.learner.baseline import LinearFeatureBaseline
+from goalgan_core.learner.gae import gae_advantages
+from goalgan_core.learner.policy import GaussianMLPPolicy
+from goalgan_core.learner.trpo import trpo_update
+from goalgan_core.results import RunStore
+from goalgan_core.rollouts import Batch, FixedGoalOrder, GoalSchedule, collect, success_counts
+from goalgan_core.seeding import derived_rng, seed_everything
+
+EVAL_STREAM = 1
+"""Sub-stream id of the evaluation random generator (see seeding.derived_rng)."""
+
+
+class Experiment:
+    """All state of one run; ``step()`` performs one outer iteration and returns its metrics row."""
+
+    def __init__(self, cfg: ExperimentConfig) -> None:
+        self.cfg = cfg
+        self.rng = seed_everything(cfg.run.seed)
+        self.task = make_task(cfg.env, cfg.eval)
+        self.policy = GaussianMLPPolicy(self.task.obs_dim + self.task.goal_dim, self.task.action_dim,
+                                        cfg.policy.hidden_sizes, cfg.policy.init_std, cfg.policy.learn_std)
+        self.baseline = LinearFeatureBaseline()
+        self.generator = make_generator(cfg, self.task.goal_low, self.task.goal_high, self.task.epsilon)
+        self.test_goals = self.task.test_goals()
+        self.iteration = 0
+        self.env_steps = 0
+        self.wall_time = 0.0
+        self.last_goals: dict[str, np.ndarray] | None = None
+        self.last_coverage: Coverage | None = None
+
+    # ------------------------------------------------------------------ pieces
+    def initialize(self) -> dict[str, Any]:
+        """Roll out the initial policy towards uniform goals; initialise the generator on the
+        goal-space states visited (every step, plus each episode's start)."""
+        n = self.cfg.goals.init_states
+        goals = self.task.sample_goal_box(max(1, n // self.task.horizon + 1), self.rng)
+        batch = collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
+                        budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
+        visited = batch.achieved[batch.active]
+        starts = self.task.achieved_goal(self.task.reset_batch(len(batch.episodes.length), self.rng))
+        visited = np.concatenate([starts, visited])[:n]
+        logs = self.generator.initialize(visited, self.rng)
+        return {"init_env_steps": batch.n_steps, **logs}
+
+    def evaluate(self) -> Coverage:
+        rng = derived_rng(self.cfg.run.seed, EVAL_STREAM, self.iteration)
+        return evaluate_coverage(self.task, self.policy.numpy_actor(), rng, self.cfg.eval.n_rollouts, self.test_goals)
+
+    def policy_update(self, batch: Batch) -> dict[str, float]:
+        """Baseline, GAE and one TRPO step on a batch of complete episodes."""
+        trpo = self.cfg.trpo
+        mask = batch.active
+        inputs, t = batch.inputs[mask], batch.t[mask]
+        values = np.zeros(mask.shape)
+        values[mask] = self.baseline.predict(inputs, t)
+        adv, returns = gae_advantages(batch.rewards, values, batch.dones, trpo.gamma, trpo.gae_lambda)
+        self.baseline.fit(inputs, t, returns[mask])
+        stats = trpo_update(self.policy, torch.as_tensor(inputs, dtype=torch.float32),
+                            torch.as_tensor(batch.actions[mask], dtype=torch.float32),
+                            torch.as_tensor(adv[mask], dtype=torch.float32), trpo)
+        ret_var = returns[mask].var()
+        explained = float(1 - (returns[mask] - values[mask]).var() / ret_var) if ret_var > 0 else float("nan")
+        return {"train/mean_kl": stats.mean_kl, "train/linesearch_success": float(stats.linesearch_success),
+                "train/surrogate_improvement": stats.loss_before - stats.loss_after,
+                "train/explained_variance": explained}
+
+    def label(self, goals: np.ndarray, episodes: list) -> tuple[Any, int]:
+        """GOID labels from the pooled policy-update rollouts, or from new rollouts."""
+        g = self.cfg.goals
+        extra_steps = 0
+        if g.label_source == "trpo":
+            attempts = np.zeros(len(goals))
+            successes = np.zeros(len(goals))
+            for eps in episodes:
+                a, s = success_counts(eps, len(goals))
+                attempts, successes = attempts + a, successes + s
+        else:
+            order = np.repeat(np.arange(len(goals)), g.label_rollouts)
+            eps = collect(self.task, self.policy.numpy_actor(), goals, FixedGoalOrder(order), self.rng,
+                          budget=len(order), unit="episodes", n_slots=self.cfg.trpo.n_envs, record=False)
+            attempts, successes = success_counts(eps, len(goals))
+            extra_steps = int(eps.length.sum())
+        return goid_labels(goals, attempts, successes, g.r_min, g.r_max, g.min_attempts), extra_steps
+
+    # ------------------------------------------------------------------ one outer iteration
+    def step(self) -> dict[str, Any]:
+        cfg = self.cfg
+        start = time.perf_counter()
+        self.iteration += 1
+        goals = self.generator.sample(self.rng)
+        schedule = GoalSchedule(len(goals), self.rng)
+        episodes, updates = [], []
+        batch = None
+        for _ in range(cfg.trpo.inner_iterations):
+            batch = collect(self.task, self.policy.numpy_actor(), goals, schedule, self.rng,
+                            budget=cfg.trpo.batch_size, unit=cfg.trpo.batch_unit, n_slots=cfg.trpo.n_envs)
+            self.env_steps += batch.n_steps
+            episodes.append(batch.episodes)
+            updates.append(self.policy_update(batch))
+        outcomes, label_steps = self.label(goals, episodes)
+        visited = batch.achieved[batch.active]
+        gen_logs = self.generator.update(outcomes, visited, self.rng)
+        coverage = self.evaluate()
+        self.wall_time += time.perf_counter() - start
+        self.last_goals = {"goals": goals, "attempts": outcomes.attempts, "mean_return": outcomes.mean_return,
+                           "labelled": outcomes.labelled, "goid": outcomes.goid}
+        self.last_coverage = coverage
+        train_success = float(np.mean(np.concatenate([e.success for e in episodes])))
+        row = self._row(coverage)
+        row.update({"n_goals": len(goals), **label_fractions(outcomes, cfg.goals.r_min, cfg.goals.r_max),
+                    "label_env_steps": label_steps, "train/success_rate": train_success,
+                    "train/policy_std": float(self.policy.log_std.detach().exp().mean())})
+        for key in updates[0]:
+            row[key] = float(np.mean([u[key] for u in updates]))
+        row.update(gen_logs)
+        return row
+
+    def _row(self, coverage: Coverage) -> dict[str, Any]:
+        return {"outer_iteration": self.iteration, "coverage": coverage.coverage, "env_steps": self.env_steps,
+                "wall_time_s": self.wall_time, "replay_size": self.generator.replay_size,
+                "eval_env_steps": coverage.env_steps}
+
+    def start(self) -> dict[str, Any]:
+        """Initialise the generator and measure iteration 0."""
+        t0 = time.perf_counter()
+        logs = self.initialize()
+        coverage = self.evaluate()
+        self.wall_time += time.perf_counter() - t0
+        self.last_coverage = coverage
+        return {**self._row(coverage), "n_goals": 0, **logs}
+
+    # ------------------------------------------------------------------ resume
+    def state_dict(self) -> dict[str, Any]:
+        return {"iteration": self.iteration, "env_steps": self.env_steps, "wall_time": self.wall_time,
+                "rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "policy": self.policy.state_dict(), "baseline": self.baseline.state_dict(),
+                "generator": self.generator.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.iteration, self.env_steps, self.wall_time = state["iteration"], state["env_steps"], state["wall_time"]
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        self.policy.load_state_dict(state["policy"])
+        self.baseline.load_state_dict(state["baseline"])
+        self.generator.load_state_dict(state["generator"])
+
+    def policy_checkpoint(self) -> dict[str, Any]:
+        spec = {"input_dim": self.policy.input_dim, "action_dim": self.policy.action_dim,
+                "hidden_sizes": tuple(self.cfg.policy.hidden_sizes), "init_std": self.cfg.policy.init_std,
+                "learn_std": self.cfg.policy.learn_std}
+        return {"spec": spec, "weights": self.policy.state_dict(), "iteration": self.iteration}
+
+
+def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
+                   progress: bool = False, stop_after: int | None = None) -> pd.DataFrame:
+    """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
+
+    ``stop_after`` ends the process after that many outer iterations in total, as an
+    interruption would (used to test resuming). Returns the metrics table.
+    """
+    store = RunStore(out_dir) if out_dir is not None else None
+    resuming = False
+    if store is not None:
+        cfg, resuming = store.create(cfg, resume)
+    exp = Experiment(cfg)
+    rows: list[dict[str, Any]] = []
+    if resuming:
+        exp.load_state_dict(store.load_state())
+        rows = [r for r in store.read_metrics().to_dict("records") if r["outer_iteration"] <= exp.iteration]
+    else:
+        rows.append(exp.start())
+        if store is not None:
+            _save_iteration(store, exp, rows, first=True)
+    total = cfg.run.outer_iterations if stop_after is None else min(stop_after, cfg.run.outer_iterations)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=cfg.run.outer_iterations, initial=exp.iteration, desc=f"{cfg.env.name} {cfg.run.method}",
+                   unit="itr", dynamic_ncols=True)
+        bar.set_postfix(coverage=f"{rows[-1]['coverage']:.3f}")
+    while exp.iteration < total:
+        rows.append(exp.step())
+        if store is not None:
+            _save_iteration(store, exp, rows)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(coverage=f"{rows[-1]['coverage']:.3f}")
+    if bar is not None:
+        bar.close()
+    return pd.DataFrame(rows)
+
+
+def _save_iteration(store: RunStore, exp: Experiment, rows: list[dict[str, Any]], first: bool = False) -> None:
+    i = exp.iteration
+    cov = exp.last_coverage
+    store.write_arrays("coverage", i, test_goals=cov.test_goals, success_rate=cov.success_rate)
+    if exp.last_goals is not None and not first:
+        store.write_arrays("goals", i, **exp.last_goals)
+    if first or i % exp.cfg.run.checkpoint_every == 0 or i == exp.cfg.run.outer_iterations:
+        store.save_torch(store.dir / "checkpoints" / f"policy_iter_{i:04d}.pt", exp.policy_checkpoint())
+    store.save_torch(store.state_path, exp.state_dict())
+    store.write_metrics(rows)

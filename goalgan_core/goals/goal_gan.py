@@ -1,0 +1,158 @@
+"""Goal GAN (SPEC §1.4-§1.7): an LSGAN whose discriminator also learns the GOID labels.
+
+With label y_g for each training goal and constants (a, b, c) (Mao et al.'s LSGAN):
+
+    D minimises  E_g[ y_g (D(g) - b)^2 + (1 - y_g) (D(g) - a)^2 ] + E_z[ (D(G(z)) - a)^2 ]
+    G minimises  E_z[ (D(G(z)) - c)^2 ]
+
+As in the authors' code, both D terms are one mean over a mixed batch (64 labelled goals + 64
+generated ones); a GAN iteration is one D step then one G step on the same noise; RMSProp 1e-3.
+Goals live in a normalised space x = (g - centre) / (2 r) where the tanh output of G lives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from goalgan_core.config import GoalsConfig
+from goalgan_core.goals.base import GoalGenerator, GoalOutcomes
+from goalgan_core.goals.replay import GoalReplay
+
+
+def discriminator_loss(d_real: torch.Tensor, labels: torch.Tensor, d_fake: torch.Tensor,
+                       a: float, b: float) -> torch.Tensor:
+    """LSGAN discriminator loss with goal labels, one mean over the mixed batch."""
+    real_terms = labels * (d_real - b) ** 2 + (1 - labels) * (d_real - a) ** 2
+    fake_terms = (d_fake - a) ** 2
+    return torch.cat([real_terms, fake_terms]).mean()
+
+
+def generator_loss(d_fake: torch.Tensor, c: float) -> torch.Tensor:
+    return ((d_fake - c) ** 2).mean()
+
+
+def _mlp(sizes: list[int], activation: nn.Module, out_activation: nn.Module | None) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        linear = nn.Linear(sizes[i], sizes[i + 1])
+        nn.init.xavier_uniform_(linear.weight)
+        nn.init.zeros_(linear.bias)
+        layers.append(linear)
+        if i < len(sizes) - 2:
+            layers.append(activation)
+    if out_activation is not None:
+        layers.append(out_activation)
+    return nn.Sequential(*layers)
+
+
+class GoalGAN:
+    """Generator, discriminator and their optimisers, over a goal box (centre, half-width r)."""
+
+    def __init__(self, goal_dim: int, centre: np.ndarray, half_width: np.ndarray, cfg: GoalsConfig) -> None:
+        self.cfg = cfg
+        self.centre = torch.as_tensor(centre, dtype=torch.float32)
+        self.scale = torch.as_tensor(2 * np.asarray(half_width), dtype=torch.float32)
+        d_act = nn.LeakyReLU(cfg.discriminator_leaky_slope) if cfg.discriminator_leaky_slope > 0 else nn.ReLU()
+        self.generator = _mlp([cfg.noise_dim, *cfg.generator_hidden, goal_dim], nn.ReLU(), nn.Tanh())
+        self.discriminator = _mlp([goal_dim, *cfg.discriminator_hidden, 1], d_act, None)
+        # TF1 RMSProp defaults of the authors' code: decay 0.9, tiny epsilon
+        self.g_opt = torch.optim.RMSprop(self.generator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
+        self.d_opt = torch.optim.RMSprop(self.discriminator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
+
+    def generate(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """n goals G(z) mapped back to goal space (no noise, not clipped)."""
+        z = torch.as_tensor(rng.standard_normal((n, self.cfg.noise_dim)), dtype=torch.float32)
+        with torch.no_grad():
+            x = self.generator(z)
+        return (self.centre + self.scale * x).double().numpy()
+
+    def discriminate(self, goals: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.discriminator(self._normalise(goals)).squeeze(-1).double().numpy()
+
+    def _normalise(self, goals: np.ndarray) -> torch.Tensor:
+        return (torch.as_tensor(goals, dtype=torch.float32) - self.centre) / self.scale
+
+    def train(self, goals: np.ndarray, labels: np.ndarray, iterations: int,
+              rng: np.random.Generator) -> tuple[float, float]:
+        """Run ``iterations`` GAN iterations; labelled goals are fed in order, 64 at a time,
+        wrapping around (authors' ``batch_feed_array``). Returns the last (D, G) losses."""
+        cfg = self.cfg
+        x_all = self._normalise(goals)
+        y_all = torch.as_tensor(np.asarray(labels, dtype=np.float32))
+        n, bs = len(x_all), cfg.gan_batch_size
+        d_val = g_val = float("nan")
+        for it in range(iterations):
+            idx = torch.arange(it * bs, (it + 1) * bs) % n
+            x, y = x_all[idx], y_all[idx]
+            z = torch.as_tensor(rng.standard_normal((bs, cfg.noise_dim)), dtype=torch.float32)
+            fake = self.generator(z)
+            d_loss = discriminator_loss(self.discriminator(x).squeeze(-1), y,
+                                        self.discriminator(fake.detach()).squeeze(-1), cfg.lsgan_a, cfg.lsgan_b)
+            self.d_opt.zero_grad()
+            d_loss.backward()
+            self.d_opt.step()
+            g_loss = generator_loss(self.discriminator(self.generator(z)).squeeze(-1), cfg.lsgan_c)
+            self.g_opt.zero_grad()
+            g_loss.backward()
+            self.g_opt.step()
+            d_val, g_val = float(d_loss.detach()), float(g_loss.detach())
+        return d_val, g_val
+
+    def state_dict(self) -> dict:
+        return {"generator": self.generator.state_dict(), "discriminator": self.discriminator.state_dict(),
+                "g_opt": self.g_opt.state_dict(), "d_opt": self.d_opt.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.generator.load_state_dict(state["generator"])
+        self.discriminator.load_state_dict(state["discriminator"])
+        self.g_opt.load_state_dict(state["g_opt"])
+        self.d_opt.load_state_dict(state["d_opt"])
+
+
+class GoalGANGenerator(GoalGenerator):
+    """Goal GAN curriculum: 2/3 goals from the GAN (plus noise, clipped to the box) and 1/3 from
+    the replay buffer; the GAN is retrained each iteration on the GOID labels."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, cfg: GoalsConfig, replay_radius: float) -> None:
+        self.low, self.high, self.cfg = np.asarray(low), np.asarray(high), cfg
+        centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
+        self.gan = GoalGAN(len(self.low), centre, half, cfg)
+        self.replay = GoalReplay(len(self.low), replay_radius)
+
+    def initialize(self, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
+        """Fit the GAN to the states the initial policy visits, all labelled 1 (SPEC §1.7)."""
+        d, g = self.gan.train(visited, np.ones(len(visited)), self.cfg.pretrain_iterations, rng)
+        return {"goals/pretrain_d_loss": d, "goals/pretrain_g_loss": g}
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        new = self.gan.generate(self.cfg.n_new_goals, rng)
+        new = np.clip(new + self.cfg.goal_noise * rng.standard_normal(new.shape), self.low, self.high)
+        old = self.replay.sample(self.cfg.n_old_goals, rng)
+        return np.concatenate([new, old])
+
+    def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
+        logs: dict[str, float] = {}
+        lab = outcomes.labelled
+        if lab.any():
+            d, g = self.gan.train(outcomes.goals[lab], outcomes.goid[lab].astype(np.float64),
+                                  self.cfg.gan_iterations, rng)
+            logs.update({"goals/d_loss": d, "goals/g_loss": g})
+        logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.goid])
+        if self.cfg.replay_on_policy and len(visited):
+            pick = rng.choice(len(visited), size=min(self.cfg.replay_on_policy, len(visited)), replace=False)
+            logs["goals/replay_added"] += self.replay.add(visited[np.sort(pick)])
+        return logs
+
+    @property
+    def replay_size(self) -> int:
+        return len(self.replay)
+
+    def state_dict(self) -> dict:
+        return {"gan": self.gan.state_dict(), "replay": self.replay.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.gan.load_state_dict(state["gan"])
+        self.replay.load_state_dict(state["replay"])

@@ -1,0 +1,1 @@
+"""Policy optimisation: Gaussian MLP policy, linear baseline, GAE, CG and TRPO."""

@@ -1,0 +1,44 @@
+"""Linear feature value baseline of rllab (SPEC §1.8), fitted by ridge regression.
+
+Features per step: observation clipped to +-10, its square, t/100 and its square and cube, and a
+constant. As in rllab, advantages of a batch use the baseline fitted on the *previous* batch, then
+the baseline is refitted on this batch's discounted returns.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def linear_features(obs: np.ndarray, t: np.ndarray) -> np.ndarray:
+    o = np.clip(obs, -10, 10)
+    al = (np.asarray(t, dtype=np.float64) / 100.0)[:, None]
+    return np.concatenate([o, o**2, al, al**2, al**3, np.ones_like(al)], axis=1)
+
+
+class LinearFeatureBaseline:
+    def __init__(self, reg_coeff: float = 1e-5) -> None:
+        self.reg_coeff = reg_coeff
+        self.coeffs: np.ndarray | None = None
+
+    def predict(self, obs: np.ndarray, t: np.ndarray) -> np.ndarray:
+        if self.coeffs is None:
+            return np.zeros(len(obs))
+        return linear_features(obs, t) @ self.coeffs
+
+    def fit(self, obs: np.ndarray, t: np.ndarray, returns: np.ndarray) -> None:
+        feats = linear_features(obs, t)
+        reg = self.reg_coeff
+        gram, rhs = feats.T @ feats, feats.T @ returns
+        for _ in range(5):  # rllab: raise the ridge until the solution is finite
+            coeffs = np.linalg.lstsq(gram + reg * np.eye(len(gram)), rhs, rcond=-1)[0]
+            if np.all(np.isfinite(coeffs)):
+                break
+            reg *= 10
+        self.coeffs = coeffs
+
+    def state_dict(self) -> dict:
+        return {"coeffs": None if self.coeffs is None else self.coeffs.copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.coeffs = None if state["coeffs"] is None else np.asarray(state["coeffs"])

@@ -1,0 +1,120 @@
+"""TRPO (Schulman et al., 2015) as in rllab: natural-gradient step within a KL trust region.
+
+One update, read against the paper:
+1. surrogate L(theta) = -mean[ pi_theta(a|s) / pi_old(a|s) * A ],  A centred and normalised;
+2. g = grad L;  direction s = CG(F, -g) with F the Hessian of the mean KL (Fisher) plus damping;
+3. full step scaled so that 1/2 s^T F s = max_kl;
+4. backtracking line search: accept the first shrunk step that lowers L with KL <= max_kl,
+   otherwise roll back to the old parameters.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
+
+from goalgan_core.config import TRPOConfig
+from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
+from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
+
+
+class TRPOStats(NamedTuple):
+    loss_before: float
+    loss_after: float
+    mean_kl: float
+    linesearch_success: bool
+    linesearch_steps: int
+
+
+def flat_grad(output: torch.Tensor, params: list[torch.Tensor], create_graph: bool = False) -> torch.Tensor:
+    grads = torch.autograd.grad(output, params, create_graph=create_graph, retain_graph=create_graph)
+    return torch.cat([g.reshape(-1) for g in grads])
+
+
+def kl_hessian_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float):
+    """F v by double back-propagation of the mean KL (rllab's way); the reference for the
+    closed form below, and what to use for policies that are not state-independent Gaussians."""
+    params = policy.trainable_parameters()
+    with torch.no_grad():
+        old_mean, old_log_std = policy(obs)
+    mean, log_std = policy(obs)
+    kl_grad = flat_grad(gaussian_kl(old_mean, old_log_std, mean, log_std).mean(), params, create_graph=True)
+
+    def product(v: torch.Tensor) -> torch.Tensor:
+        hv = torch.autograd.grad(kl_grad @ v, params, retain_graph=True)
+        return torch.cat([h.reshape(-1) for h in hv]) + damping * v
+
+    return product
+
+
+def gaussian_fisher_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float):
+    """F v for the Hessian of the mean KL at the current parameters, in closed form.
+
+    For a Gaussian with state-independent log-std the Hessian at theta_old is
+    F = (1/N) J^T diag(1/sigma^2) J for the mean parameters (J = d mean / d theta) and 2 I for the
+    log-std, with no cross terms. One forward-mode product (J v) and one backward pass (J^T u)
+    replace the double back-propagation, about 3x faster; tests check both agree.
+    """
+    mean_params = dict(policy.mean_net.named_parameters())
+    names, values = list(mean_params), tuple(mean_params.values())
+    sizes = [p.numel() for p in values]
+    learn_std = policy.log_std.requires_grad
+    inv_var = torch.exp(-2 * policy.log_std.detach())
+    n = obs.shape[0]
+
+    def mean_of(*ps: torch.Tensor) -> torch.Tensor:
+        return torch.func.functional_call(policy.mean_net, dict(zip(names, ps)), (obs,))
+
+    mean = mean_of(*values)
+
+    def product(v: torch.Tensor) -> torch.Tensor:
+        parts = list(torch.split(v[: sum(sizes)], sizes))
+        tangents = tuple(p.reshape(q.shape) for p, q in zip(parts, values))
+        _, jv = torch.func.jvp(mean_of, tuple(p.detach() for p in values), tangents)
+        grads = torch.autograd.grad(mean, values, grad_outputs=jv * inv_var / n, retain_graph=True)
+        out = [torch.cat([g.reshape(-1) for g in grads])]
+        if learn_std:
+            out.append(2.0 * v[sum(sizes):])
+        return torch.cat(out) + damping * v
+
+    return product
+
+
+def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
+                advantages: torch.Tensor, cfg: TRPOConfig) -> TRPOStats:
+    """One TRPO step on a batch (obs include the goal); advantages are normalised here."""
+    params = policy.trainable_parameters()
+    adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    with torch.no_grad():
+        old_mean, old_log_std = policy(obs)
+        old_logp = policy.log_prob(obs, actions)
+
+    def surrogate() -> torch.Tensor:
+        return -(torch.exp(policy.log_prob(obs, actions) - old_logp) * adv).mean()
+
+    def mean_kl() -> torch.Tensor:
+        mean, log_std = policy(obs)
+        return gaussian_kl(old_mean, old_log_std, mean, log_std).mean()
+
+    loss = surrogate()
+    g = flat_grad(loss, params)
+
+    fisher_vector_product = gaussian_fisher_product(policy, obs, cfg.cg_damping)
+
+    direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
+    shs = direction @ fisher_vector_product(direction)
+    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
+    x0 = parameters_to_vector(params).detach()
+
+    def evaluate(x: torch.Tensor) -> tuple[float, float]:
+        vector_to_parameters(x, params)
+        with torch.no_grad():
+            return float(surrogate()), float(mean_kl())
+
+    x, ok, n = backtracking_line_search(evaluate, x0, step, float(loss.detach()), cfg.max_kl,
+                                        cfg.backtrack_ratio, cfg.max_backtracks)
+    vector_to_parameters(x, params)
+    loss_after, kl_after = evaluate(x)
+    return TRPOStats(float(loss.detach()), loss_after, kl_after, ok, n)

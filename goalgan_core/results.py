@@ -1,0 +1,240 @@
+"""The results store: one directory per run, written atomically, resumable.
+
+Layout of a run directory::
+
+    config.json          fully resolved config + package versions + git revision
+    metrics.parquet      one row per outer iteration (0 = before training)
+    goals/iter_0001.npz  goals trained on at iteration i, attempts, R̄, labels
+    coverage/iter_0000.npz  test goals and per-goal success (the coverage map)
+    checkpoints/policy_iter_0010.pt  policy weights every run.checkpoint_every iterations
+    state.pt             everything needed to resume after the last finished iteration
+
+Every file is written to a temporary name and renamed into place, so an interrupted run never
+leaves a half-written file. ``state.pt`` is written before the metrics row that announces the
+iteration; on resume, metrics rows beyond the state's iteration are dropped. This module does
+not need torch except to save and load checkpoints.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from goalgan_core.config import ExperimentConfig
+from goalgan_core.errors import ConfigError, ResultsError
+
+PACKAGES = ("goalgan", "numpy", "torch", "gymnasium", "mujoco", "pandas", "pyarrow", "matplotlib", "seaborn")
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _atomic_via_tmp(path: Path, writer) -> None:
+    """Let ``writer(tmp_path)`` write a file, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def package_versions() -> dict[str, str]:
+    versions = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def git_revision() -> str:
+    """The git revision of the goalgan checkout (with '-dirty' if it has local changes)."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        if rev.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class RunStore:
+    """Reads and writes one run directory."""
+
+    def __init__(self, run_dir: str | Path) -> None:
+        self.dir = Path(run_dir)
+
+    # ----------------------------------------------------------------- creation / resume
+    def create(self, cfg: ExperimentConfig, resume: bool) -> tuple[ExperimentConfig, bool]:
+        """Prepare the directory. Returns (config to use, resuming?).
+
+        A new run needs an empty or absent directory; ``resume`` needs a run of the same config
+        (the stored one is used so that nothing can drift).
+        """
+        config_path = self.dir / "config.json"
+        if config_path.exists():
+            if not resume:
+                raise ResultsError(f"{self.dir} already holds a run; pass --resume to continue it, "
+                                   "or choose another --out directory")
+            stored = self.read_config()
+            if stored.to_dict() != cfg.to_dict():
+                diff = _first_difference(stored.to_dict(), cfg.to_dict())
+                raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
+                                   "resume with the same arguments or use another --out")
+            return stored, self.state_path.exists()
+        if self.dir.exists() and any(p for p in self.dir.iterdir() if not p.name.startswith(".")):
+            raise ResultsError(f"{self.dir} exists and is not a goalgan run directory; choose an empty or new --out")
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            probe = self.dir / ".write_test"
+            probe.write_text("ok")
+            probe.unlink()
+        except OSError as err:
+            raise ResultsError(f"cannot write to {self.dir} ({err.strerror or err}); choose a writable --out") from None
+        manifest = {"config": cfg.to_dict(), "versions": package_versions(), "git_revision": git_revision()}
+        atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())
+        return cfg, False
+
+    def read_manifest(self) -> dict[str, Any]:
+        path = self.dir / "config.json"
+        try:
+            manifest = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ResultsError(f"{self.dir} is not a run directory (no config.json)") from None
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise ResultsError(f"{path} is corrupt (not valid JSON); restore it or start a new run") from None
+        if not isinstance(manifest, dict) or "config" not in manifest:
+            raise ResultsError(f"{path} has no 'config' entry; it was not written by goalgan")
+        return manifest
+
+    def read_config(self) -> ExperimentConfig:
+        try:
+            return ExperimentConfig.from_dict(self.read_manifest()["config"])
+        except ConfigError as err:
+            raise ResultsError(f"{self.dir / 'config.json'} holds an invalid config: {err}") from None
+
+    # ----------------------------------------------------------------- metrics
+    @property
+    def metrics_path(self) -> Path:
+        return self.dir / "metrics.parquet"
+
+    def read_metrics(self) -> pd.DataFrame:
+        if not self.metrics_path.exists():
+            return pd.DataFrame()
+        try:
+            return pd.read_parquet(self.metrics_path)
+        except Exception as err:  # pyarrow raises several types for damaged files
+            raise ResultsError(f"{self.metrics_path} is corrupt ({err.__class__.__name__}); "
+                               "delete it and rerun with --resume to recompute from the state") from None
+
+    def write_metrics(self, rows: list[dict[str, Any]]) -> None:
+        frame = pd.DataFrame(rows)
+        _atomic_via_tmp(self.metrics_path, lambda tmp: frame.to_parquet(tmp, index=False))
+
+    # ----------------------------------------------------------------- arrays
+    def write_arrays(self, kind: str, iteration: int, **arrays: np.ndarray) -> None:
+        path = self.dir / kind / f"iter_{iteration:04d}.npz"
+
+        def write(tmp: str) -> None:
+            with open(tmp, "wb") as handle:
+                np.savez_compressed(handle, **arrays)
+
+        _atomic_via_tmp(path, write)
+
+    def read_arrays(self, kind: str, iteration: int) -> dict[str, np.ndarray]:
+        path = self.dir / kind / f"iter_{iteration:04d}.npz"
+        try:
+            with np.load(path) as data:
+                return {k: data[k] for k in data.files}
+        except FileNotFoundError:
+            raise ResultsError(f"{path} not found; this iteration was not recorded") from None
+        except Exception as err:
+            raise ResultsError(f"{path} is corrupt ({err.__class__.__name__})") from None
+
+    # ----------------------------------------------------------------- torch state
+    @property
+    def state_path(self) -> Path:
+        return self.dir / "state.pt"
+
+    def save_torch(self, path: Path, obj: Any) -> None:
+        import torch
+
+        _atomic_via_tmp(path, lambda tmp: torch.save(obj, tmp))
+
+    def load_state(self) -> dict[str, Any]:
+        import torch
+
+        try:
+            return torch.load(self.state_path, weights_only=False)
+        except FileNotFoundError:
+            raise ResultsError(f"{self.state_path} not found; nothing to resume") from None
+        except Exception as err:
+            raise ResultsError(f"{self.state_path} is corrupt ({err.__class__.__name__}); "
+                               "the run cannot be resumed, start it again in a new --out") from None
+
+    def policy_checkpoints(self) -> list[Path]:
+        return sorted((self.dir / "checkpoints").glob("policy_iter_*.pt"))
+
+
+def _first_difference(a: dict, b: dict, prefix: str = "") -> str:
+    for key in sorted(set(a) | set(b)):
+        va, vb = a.get(key), b.get(key)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            found = _first_difference(va, vb, f"{prefix}{key}.")
+            if found:
+                return found
+        elif va != vb:
+            return f"{prefix}{key}: stored {va!r}, given {vb!r}"
+    return ""
+
+
+def load_policy(run_dir: str | Path, iteration: int | None = None):
+    """The policy of a run (the latest checkpoint, or the one of ``iteration``) as a NumpyPolicy."""
+    import torch
+
+    from goalgan_core.learner.policy import GaussianMLPPolicy, NumpyPolicy
+
+    store = RunStore(run_dir)
+    store.read_manifest()
+    checkpoints = store.policy_checkpoints()
+    if iteration is not None:
+        checkpoints = [p for p in checkpoints if p.stem == f"policy_iter_{iteration:04d}"]
+    if not checkpoints:
+        raise ResultsError(f"{store.dir} has no policy checkpoint{'' if iteration is None else f' for iteration {iteration}'}")
+    try:
+        saved = torch.load(checkpoints[-1], weights_only=False)
+    except Exception as err:
+        raise ResultsError(f"{checkpoints[-1]} is corrupt ({err.__class__.__name__})") from None
+    policy = GaussianMLPPolicy(**saved["spec"])
+    policy.load_state_dict(saved["weights"])
+    return NumpyPolicy(policy)

@@ -1,0 +1,155 @@
+"""Batched rollout collection: many episodes stepped side by side, policy in the loop.
+
+The collector keeps ``n_slots`` episodes running; when one ends (success, failure or horizon) it is
+recorded and, while the budget is not met, a new episode starts in its slot with the next goal.
+Everything is numpy; one policy evaluation and one env step per time step serve all slots.
+
+Data comes back in a (time, slot) layout, ``active`` marking real steps, so GAE runs as one
+reversed loop over time vectorised across slots (a slot holds consecutive episodes, ``dones``
+separates them).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from goalgan_core.envs.base import GoalTask
+
+Actor = Callable[[np.ndarray, Optional[np.random.Generator]], np.ndarray]
+
+
+class Episodes(NamedTuple):
+    """One row per finished episode."""
+
+    goal_index: np.ndarray  # (E,) index into the goal array the episodes were drawn from
+    success: np.ndarray  # (E,) bool: reached the goal (R = 1) before the horizon
+    length: np.ndarray  # (E,) steps taken
+
+
+class Batch(NamedTuple):
+    """Steps of complete episodes in (time, slot) layout."""
+
+    inputs: np.ndarray  # (T, K, obs_dim + goal_dim): policy inputs (observation, goal)
+    actions: np.ndarray  # (T, K, action_dim): raw (unclipped) policy samples
+    rewards: np.ndarray  # (T, K): sparse success reward
+    dones: np.ndarray  # (T, K): last step of an episode
+    active: np.ndarray  # (T, K): a real step (False after the slot ran out of episodes)
+    t: np.ndarray  # (T, K): step index within the episode
+    achieved: np.ndarray  # (T, K, goal_dim): goal-space state reached by the step
+    episodes: Episodes
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.active.sum())
+
+
+class GoalSchedule:
+    """Goal per episode from a goal list: first every goal once in random order, then uniformly
+    with replacement (SPEC §1.8, rllab ``UniformListStateGenerator``). One schedule is shared by
+    the TRPO iterations of an outer iteration."""
+
+    def __init__(self, n_goals: int, rng: np.random.Generator) -> None:
+        self.n_goals, self.rng = n_goals, rng
+        self._first_pass = rng.permutation(n_goals)
+        self._next = 0
+
+    def __call__(self, k: int) -> np.ndarray:
+        take = self._first_pass[self._next:self._next + k]
+        self._next += len(take)
+        if len(take) < k:
+            take = np.concatenate([take, self.rng.integers(self.n_goals, size=k - len(take))])
+        return take
+
+
+class FixedGoalOrder:
+    """Goals in a given order (evaluation: each test goal n_rollouts times)."""
+
+    def __init__(self, goal_index: np.ndarray) -> None:
+        self.goal_index, self._next = np.asarray(goal_index), 0
+
+    def __call__(self, k: int) -> np.ndarray:
+        take = self.goal_index[self._next:self._next + k]
+        self._next += len(take)
+        return take
+
+
+def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[[int], np.ndarray],
+            rng: np.random.Generator, *, budget: int, unit: str = "episodes", horizon: int | None = None,
+            n_slots: int = 128, record: bool = True, deterministic: bool = False) -> Batch | Episodes:
+    """Run complete episodes until ``budget`` episodes (or at least ``budget`` steps) are done.
+
+    ``record=False`` returns only the ``Episodes`` (evaluation). In 'steps' mode a new episode
+    starts while fewer than ``budget`` steps were taken, so the batch may exceed the budget by the
+    unfinished parts of the last episodes (at most one per slot).
+    """
+    horizon = horizon or task.horizon
+    goals = np.asarray(goals, dtype=np.float64)
+    if unit == "episodes":
+        n_slots = max(1, min(n_slots, budget))
+    else:
+        n_slots = max(1, min(n_slots, -(-budget // horizon)))
+    state = task.reset_batch(n_slots, rng)
+    goal = np.zeros((n_slots, task.goal_dim))
+    gid = np.zeros(n_slots, dtype=np.int64)
+    t = np.zeros(n_slots, dtype=np.int64)
+    active = np.zeros(n_slots, dtype=bool)
+    started = steps = 0
+    ep_goal, ep_success, ep_length = [], [], []
+    rec: dict[str, list] = {k: [] for k in ("inputs", "actions", "rewards", "dones", "active", "t", "achieved")}
+
+    def start(slots: np.ndarray) -> None:
+        nonlocal started
+        if unit == "episodes":
+            slots = slots[: max(0, budget - started)]
+        elif steps >= budget:
+            return
+        ids = next_goals(len(slots))
+        slots = slots[: len(ids)]
+        if len(slots) == 0:
+            return
+        gid[slots], goal[slots] = ids, goals[ids]
+        state[slots] = task.reset_batch(len(slots), rng)
+        t[slots], active[slots] = 0, True
+        started += len(slots)
+
+    start(np.arange(n_slots))
+    while active.any():
+        inputs = np.concatenate([task.observe(state), goal], axis=1)
+        action = act(inputs, None if deterministic else rng)
+        state, alive = task.step_batch(state, action)
+        achieved = task.achieved_goal(state)
+        success = task.compute_success(achieved, goal) & active
+        t[active] += 1
+        done = active & (success | ~alive | (t >= horizon))
+        steps += int(active.sum())
+        if record:
+            rec["inputs"].append(inputs)
+            rec["actions"].append(action)
+            rec["rewards"].append(success.astype(np.float64))
+            rec["dones"].append(done | ~active)
+            rec["active"].append(active.copy())
+            rec["t"].append(t - 1)
+            rec["achieved"].append(achieved.copy())
+        if done.any():
+            ended = np.nonzero(done)[0]
+            ep_goal.append(gid[ended].copy())
+            ep_success.append(success[ended].copy())
+            ep_length.append(t[ended].copy())
+            active[ended] = False
+            start(ended)
+    episodes = Episodes(np.concatenate(ep_goal) if ep_goal else np.zeros(0, np.int64),
+                        np.concatenate(ep_success) if ep_success else np.zeros(0, bool),
+                        np.concatenate(ep_length) if ep_length else np.zeros(0, np.int64))
+    if not record:
+        return episodes
+    arrays = {k: np.stack(v) for k, v in rec.items()}
+    return Batch(episodes=episodes, **arrays)
+
+
+def success_counts(episodes: Episodes, n_goals: int) -> tuple[np.ndarray, np.ndarray]:
+    """Attempts and successes per goal index."""
+    attempts = np.bincount(episodes.goal_index, minlength=n_goals)
+    successes = np.bincount(episodes.goal_index, weights=episodes.success.astype(np.float64), minlength=n_goals)
+    return attempts, successes

@@ -1,0 +1,125 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from goalgan_core.config import TRPOConfig
+from goalgan_core.learner.baseline import LinearFeatureBaseline, linear_features
+from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
+from goalgan_core.learner.gae import gae_advantages
+from goalgan_core.learner.policy import GaussianMLPPolicy, NumpyPolicy, gaussian_kl, gaussian_log_prob
+from goalgan_core.learner.trpo import gaussian_fisher_product, kl_hessian_product, trpo_update
+
+
+@pytest.mark.parametrize("gamma", [0.9, 0.99, 1.0])
+@pytest.mark.parametrize("lam", [0.0, 0.5, 0.95, 1.0])
+def test_gae_closed_form(gamma, lam):
+    # one slot, an episode of 4 steps with reward only at the end, then a 2-step episode
+    rewards = np.array([0, 0, 0, 1, 0, 1.0])[:, None]
+    dones = np.array([0, 0, 0, 1, 0, 1], dtype=bool)[:, None]
+    values = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])[:, None]
+    adv, ret = gae_advantages(rewards, values, dones, gamma, lam)
+    # returns are discounted within each episode only
+    np.testing.assert_allclose(ret[:, 0], [gamma**3, gamma**2, gamma, 1, gamma, 1])
+    # reference: explicit sums over each episode
+    expected = []
+    for start, end in ((0, 4), (4, 6)):
+        r, v = rewards[start:end, 0], np.append(values[start:end, 0], 0.0)
+        delta = r + gamma * v[1:] - v[:-1]
+        for t in range(end - start):
+            expected.append(sum((gamma * lam) ** k * delta[t + k] for k in range(end - start - t)))
+    np.testing.assert_allclose(adv[:, 0], expected, atol=1e-12)
+
+
+def test_gae_lambda_one_is_return_minus_value():
+    rng = np.random.default_rng(0)
+    rewards = rng.random((7, 3))
+    dones = np.zeros((7, 3), dtype=bool); dones[-1] = True; dones[2, 1] = True
+    values = rng.random((7, 3))
+    adv, ret = gae_advantages(rewards, values, dones, 0.97, 1.0)
+    np.testing.assert_allclose(adv, ret - values, atol=1e-12)
+
+
+def test_conjugate_gradient_solves_3x3():
+    A = torch.tensor([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]], dtype=torch.float64)
+    b = torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)
+    x = conjugate_gradient(lambda v: A @ v, b, iters=10)
+    torch.testing.assert_close(x, torch.linalg.solve(A, b))
+    # with exact arithmetic CG needs at most n = 3 iterations
+    x3 = conjugate_gradient(lambda v: A @ v, b, iters=3)
+    torch.testing.assert_close(x3, torch.linalg.solve(A, b))
+
+
+def test_line_search_accepts_first_improving_step_and_rolls_back():
+    x0 = torch.tensor([1.0])
+    # loss (x-0.5)^2, kl = (x - x0)^2; full step of 1 would overshoot to x=0 (kl 1 > 0.3)
+    evaluate = lambda x: (float((x - 0.5) ** 2), float((x - x0) ** 2))
+    x, ok, n = backtracking_line_search(evaluate, x0, torch.tensor([1.0]), 0.25, max_kl=0.3, ratio=0.5)
+    assert ok and n == 2 and float(x) == pytest.approx(0.5)
+    x, ok, n = backtracking_line_search(evaluate, x0, torch.tensor([-1.0]), 0.25, max_kl=0.3, max_backtracks=4)
+    assert not ok and n == 4 and float(x) == 1.0  # every step makes the loss worse: rollback
+
+
+def test_gaussian_log_prob_and_kl_known_values():
+    mean, log_std = torch.zeros(1, 2), torch.zeros(1, 2)
+    assert float(gaussian_log_prob(torch.zeros(1, 2), mean, log_std)) == pytest.approx(-math.log(2 * math.pi))
+    kl = gaussian_kl(torch.zeros(1, 1), torch.zeros(1, 1), torch.ones(1, 1), torch.tensor([[math.log(2.0)]]))
+    assert float(kl) == pytest.approx(math.log(2) + (1 + 1) / 8 - 0.5)
+
+
+@pytest.mark.parametrize("learn_std", [True, False])
+def test_closed_form_fisher_matches_double_backprop(learn_std):
+    torch.manual_seed(0)
+    policy = GaussianMLPPolicy(5, 2, (16, 16), init_std=0.7, learn_std=learn_std)
+    obs = torch.randn(300, 5)
+    v = torch.randn(sum(p.numel() for p in policy.trainable_parameters()))
+    a = kl_hessian_product(policy, obs, 1e-3)(v)
+    b = gaussian_fisher_product(policy, obs, 1e-3)(v)
+    torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
+
+
+def test_trpo_step_improves_surrogate_within_kl_bound():
+    torch.manual_seed(0)
+    policy = GaussianMLPPolicy(3, 2, (32, 32))
+    obs = torch.randn(2000, 3)
+    with torch.no_grad():
+        mean, log_std = policy(obs)
+        actions = mean + log_std.exp() * torch.randn_like(mean)
+    advantages = actions[:, 0] - obs[:, 0]  # reward acting like the first input
+    for max_kl in (0.01, 0.05):
+        p = GaussianMLPPolicy(3, 2, (32, 32)); p.load_state_dict(policy.state_dict())
+        with torch.no_grad():
+            old_mean, old_log_std = p(obs)
+        stats = trpo_update(p, obs, actions, advantages, TRPOConfig(max_kl=max_kl))
+        with torch.no_grad():
+            new_mean, new_log_std = p(obs)
+            kl = float(gaussian_kl(old_mean, old_log_std, new_mean, new_log_std).mean())
+        assert stats.linesearch_success
+        assert kl <= max_kl + 1e-6 and kl == pytest.approx(stats.mean_kl, rel=1e-4)
+        assert kl > 0.3 * max_kl  # the step uses the trust region, not a timid fraction of it
+        assert stats.loss_after < stats.loss_before
+
+
+def test_numpy_actor_matches_torch_mean():
+    torch.manual_seed(1)
+    policy = GaussianMLPPolicy(4, 2, (8, 8))
+    x = np.random.default_rng(0).normal(size=(10, 4))
+    with torch.no_grad():
+        expected = policy(torch.as_tensor(x, dtype=torch.float32))[0].numpy()
+    np.testing.assert_allclose(policy.numpy_actor()(x, None), expected, rtol=1e-5, atol=1e-6)
+    wrapped = NumpyPolicy(policy)
+    np.testing.assert_allclose(wrapped.act(x[0, :2], x[0, 2:]), expected[0], rtol=1e-5, atol=1e-6)
+    assert wrapped.act(x[:, :2], x[:, 2:]).shape == (10, 2)
+
+
+def test_linear_baseline_fits_linear_targets_exactly():
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-2, 2, size=(500, 3))
+    t = rng.integers(0, 300, size=500)
+    coeffs = rng.normal(size=linear_features(obs, t).shape[1])
+    target = linear_features(obs, t) @ coeffs
+    baseline = LinearFeatureBaseline()
+    np.testing.assert_array_equal(baseline.predict(obs, t), 0)  # unfitted: zero
+    baseline.fit(obs, t, target)
+    np.testing.assert_allclose(baseline.predict(obs, t), target, atol=1e-5)
