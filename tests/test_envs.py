@@ -119,3 +119,12 @@ def test_vector_env_batches_and_autoresets():
     assert info["_final_obs"][0] and not info["_final_obs"][1]
     np.testing.assert_array_equal(obs["observation"][0], 0)  # reset in the same step
     np.testing.assert_array_equal(env.unwrapped.compute_reward(obs["achieved_goal"], goals, None), [1, 0, 0])
+
+
+def test_wall_contact_slides_along_the_wall_and_stops_the_normal_velocity():
+    task = make_task(EnvConfig(name="point-maze"))
+    # just below the inner wall block (y = 1), moving up and right
+    state = np.array([[0.0, 0.95, 1.0, 4.0]])
+    state, _ = task.step_batch(state, np.zeros((1, 2)))
+    np.testing.assert_allclose(state[0, :2], [0.02, 0.95])  # x moved on, y undone
+    np.testing.assert_allclose(state[0, 2:], [1.0, 0.0])  # velocity into the wall is gone

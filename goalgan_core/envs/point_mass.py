@@ -6,8 +6,12 @@ State ``s = (p, v)`` with ``p, v`` in R^N, time step ``DT = 0.02`` s. One step (
     v' = clip(v + a * DT, -v_max, v_max)
     p' = p + v' * DT, then
          box:  p' = clip(p', position_low, position_high)   (the faces act as walls)
-         maze: p' = p where p' would lie in a wall cell      (the step is undone, velocity kept,
-                                                              as the authors' MANUAL_COLLISION)
+         maze: a move that would end in a wall cell is resolved per axis: the component that
+               causes the collision is undone and its velocity zeroed (an inelastic contact
+               with an axis-aligned wall); the other component slides on. The authors' point
+               maze undoes the whole step (MANUAL_COLLISION) on top of MuJoCo wall contacts,
+               which already stop the motion; keeping the velocity alone would glue the point
+               to the wall until it reverses, so we model the contact.
 
 Episodes start at rest at the start position. The goal space is the position space.
 """
@@ -81,11 +85,31 @@ class PointMassTask(GoalTask):
         v_new = np.clip(v + a * DT, -self.v_max, self.v_max)
         p_new = p + v_new * DT
         if self.maze is not None:
-            blocked = ~self.maze.is_free(p_new)
-            p_new[blocked] = p[blocked]
+            p_new, v_new = self._collide(p, p_new, v_new)
         else:
             p_new = np.clip(p_new, self.feasible_low, self.feasible_high)
         return np.concatenate([p_new, v_new], axis=1), np.ones(len(state), dtype=bool)
+
+    def _collide(self, p: np.ndarray, p_new: np.ndarray, v_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        blocked = ~self.maze.is_free(p_new)
+        if not blocked.any():
+            return p_new, v_new
+        idx = np.nonzero(blocked)[0]
+        old, new = p[idx], p_new[idx]
+        x_only = np.stack([new[:, 0], old[:, 1]], axis=1)
+        y_only = np.stack([old[:, 0], new[:, 1]], axis=1)
+        keep_x = self.maze.is_free(x_only)
+        keep_y = self.maze.is_free(y_only) & ~keep_x  # at a corner, slide along one axis only
+        resolved = old.copy()
+        resolved[keep_x] = x_only[keep_x]
+        resolved[keep_y] = y_only[keep_y]
+        vel = v_new[idx]
+        vel[:, 1] = np.where(keep_x, 0.0, vel[:, 1])
+        vel[:, 0] = np.where(keep_y, 0.0, vel[:, 0])
+        vel[~keep_x & ~keep_y] = 0.0
+        p_new, v_new = p_new.copy(), v_new.copy()
+        p_new[idx], v_new[idx] = resolved, vel
+        return p_new, v_new
 
     def observe(self, state: np.ndarray) -> np.ndarray:
         return state

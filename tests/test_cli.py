@@ -1,0 +1,92 @@
+"""CLI: bad input exits non-zero with one line (no traceback) and leaves existing results intact."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from goalgan_core.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.err.strip()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "--env", "moon", "--out", "x"], "invalid choice: 'moon'"),
+    (["run", "--env", "point-maze", "--method", "magic", "--out", "x"], "invalid choice: 'magic'"),
+    (["run", "--env", "point-maze", "--seed", "one", "--out", "x"], "invalid int value: 'one'"),
+    (["run", "--env", "point-maze", "--set", "trpo.max_kl=5", "--out", "x"], "trpo.max_kl=5.0 must be in (0, 1)"),
+    (["run", "--env", "point-maze", "--set", "trpo.bogus=1", "--out", "x"], "unknown key 'bogus'"),
+    (["run", "--env", "point-maze", "--set", "novalue", "--out", "x"], "must look like section.key=value"),
+    (["run", "--env", "point-maze", "--set", "policy.hidden_sizes=a,b", "--out", "x"], "must be an integer"),
+    (["run", "--env", "point-nd", "--dim", "11", "--out", "x"], "env.dim=11 is out of range"),
+    (["run", "--env", "maze", "--out", "x"], "needs a maze file"),
+    (["run", "--env", "point-maze"], "the following arguments are required: --out"),
+])
+def test_bad_arguments_give_one_line_errors(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, err = _run(capsys, *argv)
+    assert code == 2
+    assert err.startswith("goalgan: error:") and message in err and "\n" not in err
+    assert not (tmp_path / "x").exists()  # nothing created for a rejected command
+
+
+def test_malformed_maze_file_is_reported_with_file_and_line(capsys, tmp_path):
+    maze = tmp_path / "my_maze.txt"
+    maze.write_text("#####\n#S..#\n#..\n#####\n")
+    code, err = _run(capsys, "run", "--env", "maze", "--maze-file", str(maze), "--out", str(tmp_path / "run"))
+    assert code == 2 and f"{maze}:3:" in err and "\n" not in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_user_maze_file_runs(capsys, tmp_path):
+    maze = tmp_path / "my_maze.txt"
+    maze.write_text("; a small loop\ncell_size = 1.5\n#####\n#...#\n#.#.#\n#S..#\n#####\n")
+    code, _ = _run(capsys, "run", "--env", "maze", "--maze-file", str(maze), "--scale", "smoke",
+                   "--set", "run.outer_iterations=1", "--out", str(tmp_path / "run"), "--no-progress")
+    assert code == 0 and (tmp_path / "run" / "metrics.parquet").exists()
+
+
+def test_existing_run_needs_resume_and_is_not_damaged(capsys, tmp_path):
+    out = str(tmp_path / "run")
+    args = ["run", "--env", "point-maze", "--scale", "smoke", "--set", "run.outer_iterations=1", "--out", out,
+            "--no-progress"]
+    assert _run(capsys, *args)[0] == 0
+    before = {p: os.path.getmtime(os.path.join(out, p)) for p in ("config.json", "metrics.parquet")}
+    code, err = _run(capsys, *args)
+    assert code == 2 and "already holds a run; pass --resume" in err
+    code, err = _run(capsys, *args[:-3], "--set", "run.seed=5", "--out", out, "--resume")
+    assert code == 2 and "different config" in err
+    after = {p: os.path.getmtime(os.path.join(out, p)) for p in before}
+    assert before == after
+    assert _run(capsys, *args, "--resume")[0] == 0  # finished run: resume is a no-op
+
+
+def test_unwritable_output_directory(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    code, err = _run(capsys, "run", "--env", "point-maze", "--scale", "smoke", "--out", str(blocker / "run"))
+    assert code == 2 and "choose a writable --out" in err
+
+
+def test_corrupt_results_file_is_reported(capsys, tmp_path):
+    out = tmp_path / "run"
+    assert _run(capsys, "run", "--env", "point-maze", "--scale", "smoke", "--set", "run.outer_iterations=1",
+                "--out", str(out), "--no-progress")[0] == 0
+    (out / "state.pt").write_bytes(b"garbage")
+    code, err = _run(capsys, "run", "--env", "point-maze", "--scale", "smoke", "--set", "run.outer_iterations=1",
+                     "--out", str(out), "--resume")
+    assert code == 2 and "state.pt is corrupt" in err
+    (out / "config.json").write_text("{not json")
+    code, err = _run(capsys, "show", str(out))
+    assert code == 2 and "config.json is corrupt" in err
+
+
+def test_console_script_entry_point_exits_nonzero_without_traceback(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "goalgan_core.cli", "run", "--env", "nope", "--out", "x"],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

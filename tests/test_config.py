@@ -1,0 +1,61 @@
+import pytest
+
+from goalgan_core.config import ExperimentConfig, build_config
+from goalgan_core.errors import ConfigError
+
+
+def test_supplement_is_the_default_profile_with_its_values():
+    cfg = build_config("point-maze", scale="paper")
+    assert cfg.run.profile == "supplement"
+    assert cfg.trpo.gamma == 0.998 and cfg.trpo.gae_lambda == 0.995
+    assert cfg.trpo.batch_size == 100 and cfg.trpo.batch_unit == "episodes"
+    assert cfg.policy.hidden_sizes == (32, 32)
+    assert cfg.goals.generator_hidden == (128, 128) and cfg.goals.discriminator_hidden == (256, 256)
+    assert cfg.goals.gan_iterations == 200 and cfg.goals.goal_noise == 1.0
+    assert cfg.env.horizon == 400 and cfg.env.accel_max == 5.0
+    assert cfg.run.outer_iterations == 300
+
+
+def test_code_profile_values_per_environment():
+    maze = build_config("point-maze", profile="code", scale="paper")
+    assert maze.trpo.batch_size == 20000 and maze.trpo.batch_unit == "steps"
+    assert maze.trpo.gamma == 0.99 and maze.trpo.gae_lambda == 1.0
+    assert maze.policy.hidden_sizes == (64, 64) and not maze.policy.learn_std
+    assert maze.goals.lsgan_c == 1.0 and maze.goals.discriminator_leaky_slope == 0.1
+    assert maze.goals.replay_radius == 0.3 and maze.goals.replay_on_policy == 10000
+    nd = build_config("point-nd", profile="code", scale="paper", dim=4)
+    assert nd.env.dim == 4 and nd.env.horizon == 200 and nd.env.accel_max == 2.0
+    assert nd.trpo.gamma == 0.995 and nd.goals.label_source == "rollouts"
+    assert nd.run.outer_iterations == 100
+
+
+def test_overrides_are_parsed_to_field_types():
+    cfg = build_config("point-maze", overrides={"trpo.max_kl": "0.02", "policy.hidden_sizes": "64,64",
+                                                "policy.learn_std": "false", "goals.replay_radius": "none"})
+    assert cfg.trpo.max_kl == 0.02 and cfg.policy.hidden_sizes == (64, 64)
+    assert cfg.policy.learn_std is False and cfg.goals.replay_radius is None
+
+
+def test_config_round_trips_through_json_dict():
+    cfg = build_config("point-nd", dim=3, scale="smoke")
+    assert ExperimentConfig.from_dict(cfg.to_dict()) == cfg
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"env": "moon-maze"}, "env 'moon-maze' is unknown"),
+    ({"method": "magic"}, "run.method='magic' is unknown"),
+    ({"scale": "huge"}, "scale 'huge' is unknown"),
+    ({"overrides": {"trpo.max_kl": "big"}}, "trpo.max_kl='big' must be a number"),
+    ({"overrides": {"trpo.max_kl": "2"}}, r"trpo.max_kl=2.0 must be in \(0, 1\)"),
+    ({"overrides": {"trpo.cg_iters": "1.5"}}, "must be an integer"),
+    ({"overrides": {"trpo.nope": "1"}}, "unknown key 'nope'"),
+    ({"overrides": {"nosection.x": "1"}}, "unknown section 'nosection'"),
+    ({"overrides": {"max_kl": "1"}}, "must look like section.key"),
+    ({"overrides": {"goals.r_min": "0.95"}}, "need 0 <= r_min < r_max <= 1"),
+    ({"dim": 3}, "--dim is only for env point-nd"),
+    ({"env": "maze"}, "needs a maze file"),
+])
+def test_bad_values_raise_one_line_config_errors(kwargs, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        build_config(**kwargs)
+    assert "\n" not in str(err.value)

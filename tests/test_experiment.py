@@ -1,0 +1,78 @@
+"""End-to-end runs at smoke scale: determinism, resume equivalence, learning, stored artefacts."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import goalgan_core
+from goalgan_core.config import build_config
+from goalgan_core.experiment import run_experiment
+from goalgan_core.results import RunStore
+
+VOLATILE = ["wall_time_s"]
+
+
+def _metrics(df):
+    return df.drop(columns=VOLATILE).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def smoke_cfg():
+    return build_config("point-maze", "goal-gan", seed=3, scale="smoke")
+
+
+def test_same_config_and_seed_give_identical_metrics(smoke_cfg, tmp_path):
+    a = run_experiment(smoke_cfg, tmp_path / "a")
+    b = run_experiment(smoke_cfg, tmp_path / "b")
+    pd.testing.assert_frame_equal(_metrics(a), _metrics(b))
+    c = run_experiment(build_config("point-maze", "goal-gan", seed=4, scale="smoke"))
+    assert not np.allclose(a["env_steps"], c["env_steps"])
+
+
+def test_interrupted_run_resumes_to_the_same_result(smoke_cfg, tmp_path):
+    full = run_experiment(smoke_cfg, tmp_path / "full")
+    run_experiment(smoke_cfg, tmp_path / "cut", stop_after=2)
+    assert len(RunStore(tmp_path / "cut").read_metrics()) == 3  # iterations 0, 1, 2
+    resumed = run_experiment(smoke_cfg, tmp_path / "cut", resume=True)
+    pd.testing.assert_frame_equal(_metrics(full), _metrics(resumed))
+    stored = RunStore(tmp_path / "cut").read_metrics()
+    pd.testing.assert_frame_equal(_metrics(stored), _metrics(full))
+
+
+def test_resume_drops_metrics_rows_past_the_saved_state(smoke_cfg, tmp_path):
+    run_experiment(smoke_cfg, tmp_path / "r", stop_after=2)
+    store = RunStore(tmp_path / "r")
+    rows = store.read_metrics().to_dict("records")
+    store.write_metrics(rows + [dict(rows[-1], outer_iteration=3, coverage=-1.0)])  # a row without state
+    resumed = run_experiment(smoke_cfg, tmp_path / "r", resume=True)
+    assert (resumed["coverage"] >= 0).all() and list(resumed["outer_iteration"]) == [0, 1, 2, 3, 4]
+
+
+def test_run_directory_holds_config_metrics_goals_maps_and_checkpoints(smoke_cfg, tmp_path):
+    run_experiment(smoke_cfg, tmp_path / "run")
+    store = RunStore(tmp_path / "run")
+    manifest = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert goalgan_core.ExperimentConfig.from_dict(manifest["config"]) == smoke_cfg
+    assert manifest["versions"]["torch"] and manifest["git_revision"]
+    metrics = store.read_metrics()
+    for col in ["outer_iteration", "coverage", "env_steps", "wall_time_s", "n_goals", "frac_low", "frac_goid",
+                "frac_high", "replay_size"]:
+        assert col in metrics
+    assert list(metrics["outer_iteration"]) == list(range(smoke_cfg.run.outer_iterations + 1))
+    goals = store.read_arrays("goals", 1)
+    assert goals["goals"].shape[0] == metrics["n_goals"].iloc[1]
+    assert set(goals) == {"goals", "attempts", "mean_return", "labelled", "goid"}
+    cov = store.read_arrays("coverage", 0)
+    assert cov["success_rate"].mean() == pytest.approx(metrics["coverage"].iloc[0])
+    policy = goalgan_core.load_policy(tmp_path / "run")
+    assert policy.act(np.zeros(4), np.array([1.0, 0.0])).shape == (2,)
+    assert policy.act(np.zeros((5, 4)), np.zeros((5, 2))).shape == (5, 2)
+
+
+@pytest.mark.parametrize("env, method, dim", [("point-maze", "uniform", None), ("multi-path-maze", "goal-gan", None),
+                                              ("point-nd", "goal-gan", 3)])
+def test_smoke_runs_of_other_envs_and_methods(env, method, dim):
+    df = run_experiment(build_config(env, method, seed=0, scale="smoke", dim=dim))
+    assert len(df) == 5 and df["coverage"].between(0, 1).all()

@@ -1,0 +1,93 @@
+import numpy as np
+import pytest
+import torch
+
+from goalgan_core.config import GoalsConfig
+from goalgan_core.goals.goal_gan import GoalGAN, GoalGANGenerator, discriminator_loss, generator_loss
+from goalgan_core.goals.labels import goid_labels, label_fractions
+from goalgan_core.goals.replay import GoalReplay
+from goalgan_core.goals.uniform import UniformGoals
+from goalgan_core.rollouts import GoalSchedule
+
+
+def test_lsgan_loss_values():
+    d_real = torch.tensor([1.0, 0.0])
+    labels = torch.tensor([1.0, 0.0])
+    d_fake = torch.tensor([0.5, -1.0])
+    # real: (1-1)^2 = 0 ; (0-(-1))^2 = 1 ; fake: (0.5+1)^2 = 2.25 ; (-1+1)^2 = 0  -> mean 3.25/4
+    assert float(discriminator_loss(d_real, labels, d_fake, a=-1, b=1)) == pytest.approx(3.25 / 4)
+    assert float(generator_loss(d_fake, c=1)) == pytest.approx((0.25 + 4) / 2)
+    assert float(generator_loss(d_fake, c=0)) == pytest.approx((0.25 + 1) / 2)
+
+
+def test_goid_labels_and_fractions():
+    goals = np.arange(10.0).reshape(5, 2)
+    attempts = np.array([2, 3, 4, 1, 0])
+    successes = np.array([0, 1, 4, 1, 0])
+    out = goid_labels(goals, attempts, successes, r_min=0.1, r_max=0.9, min_attempts=2)
+    np.testing.assert_array_equal(out.labelled, [True, True, True, False, False])
+    np.testing.assert_array_equal(out.goid, [False, True, False, False, False])
+    assert out.mean_return[1] == pytest.approx(1 / 3) and np.isnan(out.mean_return[4])
+    fr = label_fractions(out, 0.1, 0.9)
+    assert fr == {"n_labelled": 3, "frac_low": pytest.approx(1 / 3), "frac_goid": pytest.approx(1 / 3),
+                  "frac_high": pytest.approx(1 / 3)}
+
+
+def test_replay_novelty_radius():
+    replay = GoalReplay(goal_dim=2, radius=0.3)
+    assert replay.add(np.array([[0.0, 0.0], [0.1, 0.0], [1.0, 0.0], [1.2, 0.1], [2.0, 2.0]])) == 3
+    np.testing.assert_array_equal(replay.goals, [[0, 0], [1, 0], [2, 2]])  # greedy, in order
+    assert replay.add(np.array([[0.29, 0.0], [0.31, 0.0]])) == 1  # only the one farther than 0.3
+    assert len(replay) == 4
+    rng = np.random.default_rng(0)
+    sample = replay.sample(2, rng)
+    assert sample.shape == (2, 2) and len({tuple(s) for s in sample}) == 2  # without replacement
+    assert len(replay.sample(10, rng)) == 4
+
+
+def test_goal_schedule_first_pass_covers_every_goal_once():
+    schedule = GoalSchedule(5, np.random.default_rng(0))
+    first = np.concatenate([schedule(2), schedule(3)])
+    assert sorted(first) == [0, 1, 2, 3, 4]
+    assert len(schedule(100)) == 100
+
+
+def test_gan_pretraining_fits_the_visited_states():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    cfg = GoalsConfig(gan_batch_size=64)
+    gan = GoalGAN(2, centre=np.array([2.0, 2.0]), half_width=np.array([5.0, 5.0]), cfg=cfg)
+    data = rng.normal([0.5, -0.5], 0.2, size=(1000, 2))
+    before = np.abs(gan.generate(500, rng).mean(0) - [0.5, -0.5]).max()
+    gan.train(data, np.ones(len(data)), 300, rng)
+    samples = gan.generate(2000, rng)
+    assert np.abs(samples.mean(0) - [0.5, -0.5]).max() < 0.5 < before
+    assert samples.std(0).max() < 1.5  # concentrated near the data, not spread over the box
+
+
+def test_discriminator_learns_goid_labels():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    gan = GoalGAN(2, centre=np.zeros(2), half_width=np.full(2, 5.0), cfg=GoalsConfig())
+    goals = rng.uniform(-5, 5, size=(256, 2))
+    labels = (goals[:, 0] > 0).astype(float)
+    gan.train(goals, labels, 400, rng)
+    d = gan.discriminate(np.array([[3.0, 0.0], [-3.0, 0.0]]))
+    assert d[0] > d[1] + 0.5
+
+
+def test_goal_gan_generator_mixes_gan_and_replay_goals_inside_the_box():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    cfg = GoalsConfig(n_new_goals=20, n_old_goals=10, goal_noise=0.5)
+    gen = GoalGANGenerator(np.array([-3.0, -3.0]), np.array([7.0, 7.0]), cfg, replay_radius=0.3)
+    assert gen.sample(rng).shape == (20, 2)  # empty replay at the start
+    assert gen.replay.add(rng.uniform(0, 5, size=(200, 2))) >= 10
+    goals = gen.sample(rng)
+    assert goals.shape == (30, 2) and (goals >= -3).all() and (goals <= 7).all()
+
+
+def test_uniform_goals_cover_the_box():
+    gen = UniformGoals(np.array([-5.0, 0.0]), np.array([5.0, 1.0]), 300)
+    goals = gen.sample(np.random.default_rng(0))
+    assert goals.shape == (300, 2) and goals[:, 0].min() < -4 and goals[:, 1].max() > 0.9
