@@ -33,6 +33,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="run directory to create (or to continue with --resume)")
     run.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    study = sub.add_parser("study", help="run the point-mass study (envs x methods x seeds) and draw its figures")
+    study.add_argument("--scale", default="quick", choices=SCALES)
+    study.add_argument("--profile", default="supplement", choices=PROFILES)
+    study.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    study.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    study.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="N-dim point-mass dimensions")
+    study.add_argument("--jobs", type=int, default=2, help="runs in parallel (one core each)")
+    study.add_argument("--results", default="results", help="results tree (reused and resumed)")
+    study.add_argument("--figures", default="paper_figures", help="where the figures go")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
     return parser
@@ -53,6 +62,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         if args.command == "run":
             return _run(args)
+        if args.command == "study":
+            return _study(args)
         if args.command == "show":
             return _show(args)
         build_parser().print_help()
@@ -80,6 +91,22 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{args.out}: {int(last['outer_iteration'])} outer iterations, coverage {last['coverage']:.3f}, "
           f"{int(last['env_steps'])} env steps, {last['wall_time_s']:.1f} s")
     return 0
+
+
+def _study(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from goalgan_core.study import load_study, point_mass_figures, point_mass_specs, run_study
+
+    specs = point_mass_specs(args.seeds, args.methods, args.dims)
+    print(f"point-mass study: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.jobs} at a time")
+    failures = run_study(specs, args.scale, args.profile, Path(args.results), args.jobs)
+    metrics = load_study(specs, args.scale, args.profile, Path(args.results))
+    for path in point_mass_figures(metrics, args.scale, args.profile, Path(args.results), Path(args.figures)):
+        print(f"wrote {path}")
+    for failure in failures:
+        print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
+    return 1 if failures else 0
 
 
 def _show(args: argparse.Namespace) -> int:

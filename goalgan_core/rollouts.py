@@ -92,6 +92,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
         n_slots = max(1, min(n_slots, -(-budget // horizon)))
     state = task.reset_batch(n_slots, rng)
     goal = np.zeros((n_slots, task.goal_dim))
+    feasible = np.zeros(n_slots, dtype=bool)  # a slot's goal feasibility, fixed for its episode
     gid = np.zeros(n_slots, dtype=np.int64)
     t = np.zeros(n_slots, dtype=np.int64)
     active = np.zeros(n_slots, dtype=bool)
@@ -110,6 +111,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
         if len(slots) == 0:
             return
         gid[slots], goal[slots] = ids, goals[ids]
+        feasible[slots] = task.is_feasible(goals[ids])
         state[slots] = task.reset_batch(len(slots), rng)
         t[slots], active[slots] = 0, True
         started += len(slots)
@@ -120,7 +122,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
         action = act(inputs, None if deterministic else rng)
         state, alive = task.step_batch(state, action)
         achieved = task.achieved_goal(state)
-        success = task.compute_success(achieved, goal) & active
+        success = task.within_epsilon(achieved, goal) & feasible & active
         t[active] += 1
         done = active & (success | ~alive | (t >= horizon))
         steps += int(active.sum())

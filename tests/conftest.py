@@ -1,3 +1,4 @@
+import goalgan_core  # noqa: F401  (first: pins BLAS threads before numpy loads)
 import numpy as np
 import pytest
 import torch

@@ -9,7 +9,10 @@ def test_supplement_is_the_default_profile_with_its_values():
     assert cfg.run.profile == "supplement"
     assert cfg.trpo.gamma == 0.998 and cfg.trpo.gae_lambda == 0.995
     assert cfg.trpo.batch_size == 100 and cfg.trpo.batch_unit == "episodes"
-    assert cfg.policy.hidden_sizes == (32, 32)
+    assert cfg.policy.hidden_sizes == (64, 64) and not cfg.policy.learn_std  # maze: code value
+    assert cfg.goals.lsgan_c == 1.0 and cfg.goals.replay_radius is None  # novelty radius = epsilon
+    nd = build_config("point-nd", scale="paper", dim=3)
+    assert nd.policy.hidden_sizes == (32, 32) and nd.policy.learn_std and nd.goals.replay_on_policy == 0
     assert cfg.goals.generator_hidden == (128, 128) and cfg.goals.discriminator_hidden == (256, 256)
     assert cfg.goals.gan_iterations == 200 and cfg.goals.goal_noise == 1.0
     assert cfg.env.horizon == 400 and cfg.env.accel_max == 5.0

@@ -53,10 +53,13 @@ class GoalTask(ABC):
 
     def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         """Success indicator: within epsilon of a *feasible* goal (SPEC §1.9 only_feasible)."""
-        achieved = np.asarray(achieved, dtype=np.float64)
         desired = np.asarray(desired, dtype=np.float64)
-        close = np.linalg.norm(achieved - desired, axis=-1) < self.epsilon
-        return close & self.is_feasible(desired)
+        return self.within_epsilon(achieved, desired) & self.is_feasible(desired)
+
+    def within_epsilon(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        """||f(s) - g|| < epsilon, vectorised over leading axes (feasibility not checked)."""
+        diff = np.asarray(achieved, dtype=np.float64) - np.asarray(desired, dtype=np.float64)
+        return np.einsum("...i,...i->...", diff, diff) < self.epsilon**2
 
     def sample_goal_box(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Goals uniform over the whole goal box (feasible or not)."""

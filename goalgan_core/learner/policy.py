@@ -51,15 +51,15 @@ class GaussianMLPPolicy(nn.Module):
     def numpy_actor(self) -> Callable[[np.ndarray, np.random.Generator | None], np.ndarray]:
         """A numpy snapshot of the current weights: ``act(inputs, rng)`` samples actions
         (``rng=None`` returns the mean). Take a new snapshot after every update."""
-        weights = [(m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
+        weights = [(m.weight.detach().numpy().T.astype(np.float32), m.bias.detach().numpy().astype(np.float32))
                    for m in self.mean_net if isinstance(m, nn.Linear)]
         std = np.exp(self.log_std.detach().numpy().astype(np.float64))
 
         def act(inputs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
-            h = inputs
+            h = np.asarray(inputs, dtype=np.float32)  # float32 like the torch network, and faster
             for w, b in weights[:-1]:
                 h = np.tanh(h @ w + b)
-            mean = h @ weights[-1][0] + weights[-1][1]
+            mean = (h @ weights[-1][0] + weights[-1][1]).astype(np.float64)
             if rng is None:
                 return mean
             return mean + std * rng.standard_normal(mean.shape)

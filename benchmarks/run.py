@@ -1,0 +1,142 @@
+"""Benchmarks: our hot paths against well-kept libraries, measured in the same run.
+
+(a) rollout collection, policy in the loop, env-steps/s:
+    ours   - the batched numpy point-mass U-maze collector (goalgan_core.rollouts.collect)
+    torch  - the same collector with a torch policy forward instead of the numpy snapshot
+    gymrob - gymnasium-robotics PointMaze_UMaze-v3 stepped one env at a time through gymnasium
+(b) TRPO training on the point-mass U-maze for the same env steps and network sizes:
+    ours   - goalgan_core's learner (batched collector, closed-form Fisher product)
+    sb3    - sb3-contrib TRPO on our single gymnasium env (observation + goal flattened)
+
+Run: ``make bench`` (installs the bench extra) or ``python benchmarks/run.py [--quick]``.
+Prints one line per measurement and the ratios; writes benchmarks/results.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import goalgan_core  # noqa: F401  (pins BLAS threads, registers envs)
+import gymnasium
+import numpy as np
+import torch
+
+from goalgan_core.config import EnvConfig, build_config
+from goalgan_core.envs import make_task
+from goalgan_core.experiment import Experiment
+from goalgan_core.learner.policy import GaussianMLPPolicy
+from goalgan_core.rollouts import GoalSchedule, collect
+
+HIDDEN = (64, 64)
+
+
+def collection_ours(n_episodes: int, n_slots: int, torch_policy: bool = False) -> float:
+    task = make_task(EnvConfig(name="point-maze"))
+    policy = GaussianMLPPolicy(task.obs_dim + task.goal_dim, task.action_dim, HIDDEN)
+    rng = np.random.default_rng(0)
+    goals = task.sample_feasible(n_episodes, rng)
+    if torch_policy:
+        def act(inputs, rng):
+            with torch.no_grad():
+                mean, log_std = policy(torch.as_tensor(inputs, dtype=torch.float32))
+                return (mean + log_std.exp() * torch.randn_like(mean)).numpy().astype(np.float64)
+    else:
+        act = policy.numpy_actor()
+    start = time.perf_counter()
+    batch = collect(task, act, goals, GoalSchedule(len(goals), rng), rng, budget=n_episodes, unit="episodes",
+                    n_slots=n_slots)
+    return batch.n_steps / (time.perf_counter() - start)
+
+
+def collection_gymnasium_robotics(n_steps: int) -> float:
+    import gymnasium_robotics
+
+    gymnasium.register_envs(gymnasium_robotics)
+    env = gymnasium.make("PointMaze_UMaze-v3")
+    policy = GaussianMLPPolicy(6, 2, HIDDEN)
+    act = policy.numpy_actor()
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(n_steps):
+        x = np.concatenate([obs["observation"][:2], obs["observation"][2:], obs["desired_goal"]])[None]
+        obs, _, terminated, truncated, _ = env.step(np.clip(act(x, rng)[0], -1, 1))
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return n_steps / (time.perf_counter() - start)
+
+
+def trpo_ours(iterations: int, steps: int) -> float:
+    cfg = build_config("point-maze", "uniform", seed=0, scale="paper", profile="code",
+                       overrides={"trpo.batch_size": str(steps), "policy.hidden_sizes": "64,64",
+                                  "policy.learn_std": "true"})
+    exp = Experiment(cfg)
+    start = time.perf_counter()
+    for _ in range(iterations):
+        goals = exp.task.sample_feasible(300, exp.rng)
+        batch = collect(exp.task, exp.policy.numpy_actor(), goals, GoalSchedule(300, exp.rng), exp.rng,
+                        budget=steps, unit="steps", n_slots=cfg.trpo.n_envs)
+        exp.policy_update(batch)
+    return time.perf_counter() - start
+
+
+class _FlatGoalObs(gymnasium.ObservationWrapper):
+    """Observation + desired goal as one Box, the policy input our learner uses."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        task = env.unwrapped.task
+        n = task.obs_dim + task.goal_dim
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+
+    def observation(self, obs):
+        return np.concatenate([obs["observation"], obs["desired_goal"]]).astype(np.float32)
+
+
+def trpo_sb3(iterations: int, steps: int) -> float:
+    from sb3_contrib import TRPO
+
+    env = _FlatGoalObs(gymnasium.make("goalgan/PointMaze-v0"))
+    model = TRPO("MlpPolicy", env, n_steps=steps, batch_size=steps, gamma=0.99, gae_lambda=1.0, target_kl=0.01,
+                 cg_max_steps=10, n_critic_updates=1, seed=0, device="cpu",
+                 policy_kwargs={"net_arch": list(HIDDEN), "activation_fn": torch.nn.Tanh})
+    start = time.perf_counter()
+    model.learn(total_timesteps=iterations * steps)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    episodes, gym_steps = (400, 5000) if args.quick else (2000, 20000)
+    trpo_iters, trpo_steps = (2, 10000) if args.quick else (5, 20000)
+    results: dict[str, float] = {}
+    results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=1000)
+    results["collect_ours_128_slots_steps_per_s"] = collection_ours(episodes, n_slots=128)
+    results["collect_torch_policy_steps_per_s"] = collection_ours(episodes, n_slots=1000, torch_policy=True)
+    results["collect_gymnasium_robotics_steps_per_s"] = collection_gymnasium_robotics(gym_steps)
+    results["trpo_ours_s"] = trpo_ours(trpo_iters, trpo_steps)
+    results["trpo_sb3_contrib_s"] = trpo_sb3(trpo_iters, trpo_steps)
+    ratios = {
+        "collect_ours_vs_gymnasium_robotics": results["collect_ours_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
+        "collect_numpy_vs_torch_policy": results["collect_ours_steps_per_s"] / results["collect_torch_policy_steps_per_s"],
+        "trpo_sb3_contrib_time_over_ours": results["trpo_sb3_contrib_s"] / results["trpo_ours_s"],
+    }
+    for key, value in results.items():
+        print(f"{key:45s} {value:14.1f}")
+    for key, value in ratios.items():
+        print(f"ratio {key:39s} {value:14.1f}x")
+    out = {"results": results, "ratios": ratios, "sizes": {"episodes": episodes, "gym_steps": gym_steps,
+           "trpo_iterations": trpo_iters, "trpo_steps": trpo_steps, "hidden": HIDDEN},
+           "machine": platform.platform(), "python": platform.python_version(), "torch": torch.__version__}
+    Path(__file__).with_name("results.json").write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,145 @@
+"""The point-mass study: many runs (env x method x seed) into one results tree, then figures.
+
+Results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/`` (a run directory each;
+``<task>`` is the env name, ``point-nd-<N>`` for the N-dim point mass). Finished runs are reused,
+interrupted ones resumed, so ``make figures`` can be rerun cheaply and continues after a crash.
+Figures land in ``paper_figures/`` with a JSON sidecar naming runs, seeds, scale and CI method.
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Sequence
+
+import pandas as pd
+
+from goalgan_core.config import build_config
+from goalgan_core.errors import GoalGANError
+from goalgan_core.results import RunStore, atomic_write_bytes
+
+NDIM_DIMS = (2, 3, 4, 5, 6)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    env: str
+    method: str
+    seed: int
+    dim: Optional[int] = None
+
+    @property
+    def task(self) -> str:
+        return f"{self.env}-{self.dim}" if self.dim is not None else self.env
+
+
+def point_mass_specs(seeds: Sequence[int], methods: Sequence[str] = ("goal-gan", "uniform"),
+                     dims: Sequence[int] = NDIM_DIMS) -> list[RunSpec]:
+    specs = [RunSpec(env, m, s) for env in ("point-maze", "multi-path-maze") for m in methods for s in seeds]
+    specs += [RunSpec("point-nd", m, s, d) for d in dims for m in methods for s in seeds]
+    return specs
+
+
+def run_dir(results: Path, scale: str, profile: str, spec: RunSpec) -> Path:
+    return Path(results) / scale / profile / spec.task / spec.method / f"seed_{spec.seed}"
+
+
+def run_one(spec: RunSpec, scale: str, profile: str, results: Path) -> str:
+    """Run (or finish) one run; returns its directory. Finished runs are left untouched."""
+    import torch
+
+    from goalgan_core.experiment import run_experiment
+
+    torch.set_num_threads(1)
+    cfg = build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim)
+    out = run_dir(results, scale, profile, spec)
+    store = RunStore(out)
+    done = store.metrics_path.exists() and store.read_metrics()["outer_iteration"].max() >= cfg.run.outer_iterations
+    if not done:
+        run_experiment(cfg, out, resume=(out / "config.json").exists())
+    return str(out)
+
+
+def run_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path, jobs: int = 1,
+              log=print) -> list[str]:
+    """Run every spec, ``jobs`` at a time; failures are collected and reported at the end."""
+    failures: list[str] = []
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = {pool.submit(run_one, s, scale, profile, Path(results)): s for s in specs}
+        for i, future in enumerate(as_completed(futures), start=1):
+            spec = futures[future]
+            try:
+                path = future.result()
+                metrics = RunStore(path).read_metrics()
+                log(f"[{i}/{len(specs)}] {spec.task} {spec.method} seed {spec.seed}: "
+                    f"coverage {metrics['coverage'].iloc[-1]:.3f} ({metrics['wall_time_s'].iloc[-1]:.0f} s)")
+            except GoalGANError as err:
+                failures.append(f"{spec}: {err}")
+            except Exception:  # report every failure at the end instead of stopping the study
+                failures.append(f"{spec}: {traceback.format_exc(limit=3)}")
+    return failures
+
+
+def load_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path) -> pd.DataFrame:
+    """Metrics of every finished run, with env, task, dim, method and seed columns."""
+    frames = []
+    for spec in specs:
+        store = RunStore(run_dir(results, scale, profile, spec))
+        if not store.metrics_path.exists():
+            continue
+        frame = store.read_metrics()
+        frame = frame.assign(env=spec.env, task=spec.task, dim=spec.dim or 2, method=spec.method, seed=spec.seed)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def write_figure(fig, path: Path, sidecar: dict) -> None:
+    """Save a figure and its JSON sidecar (what it shows, from which runs, at which scale)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    atomic_write_bytes(path.with_suffix(".json"), json.dumps(sidecar, indent=2, sort_keys=True).encode())
+
+
+def point_mass_figures(metrics: pd.DataFrame, scale: str, profile: str, results: Path, figures: Path) -> list[Path]:
+    """Coverage curves of the two mazes and final coverage vs dimension of the N-dim point mass."""
+    import matplotlib.pyplot as plt
+
+    from goalgan_core.plotting import CI_METHOD, plot_coverage_curves, plot_coverage_vs_dim
+
+    written = []
+    titles = {"point-maze": "Point-mass U-maze", "multi-path-maze": "Multi-path point-mass maze"}
+    for env, title in titles.items():
+        sub = metrics[metrics["env"] == env]
+        if sub.empty:
+            continue
+        fig, ax = plt.subplots(figsize=(5, 3.6))
+        seeds = sorted(sub["seed"].unique())
+        plot_coverage_curves(sub, ax=ax, title=f"{title} ({scale} scale, {profile} profile)")
+        path = figures / f"coverage_{env.replace('-', '_')}.png"
+        write_figure(fig, path, _sidecar(sub, scale, profile, results, CI_METHOD, f"coverage vs outer iteration, {title}"))
+        plt.close(fig)
+        written.append(path)
+    nd = metrics[metrics["env"] == "point-nd"]
+    if not nd.empty:
+        last = nd.loc[nd.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
+        fig, ax = plt.subplots(figsize=(5, 3.6))
+        iters = int(last["outer_iteration"].max())
+        plot_coverage_vs_dim(last, ax=ax, title=f"N-dim point mass, coverage after {iters} itr ({scale} scale)")
+        path = figures / "coverage_vs_dim_point_nd.png"
+        write_figure(fig, path, _sidecar(last, scale, profile, results, CI_METHOD,
+                                         f"coverage after {iters} outer iterations vs dimension N"))
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:
+    runs = frame[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
+    return {"figure": what, "scale": scale, "profile": profile, "statistic": ci,
+            "seeds": sorted(int(s) for s in frame["seed"].unique()),
+            "runs": [str(Path(results) / scale / profile / r.task / r.method / f"seed_{r.seed}")
+                     for r in runs.itertuples()],
+            "outer_iterations": int(frame["outer_iteration"].max())}

@@ -1,0 +1,44 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from goalgan_core.stats import bootstrap_ci, iqm
+
+
+def test_iqm_is_the_25_percent_trimmed_mean():
+    assert iqm(np.array([[1.0], [2.0], [3.0], [100.0]]))[0] == pytest.approx(2.5)
+    np.testing.assert_allclose(iqm(np.arange(8.0).reshape(8, 1)), [3.5])
+
+
+def test_bootstrap_ci_brackets_the_mean_and_is_reproducible():
+    scores = np.array([[0.0, 1.0], [1.0, 1.0], [0.5, 1.0], [0.25, 1.0]])
+    point, lo, hi = bootstrap_ci(scores, random_state=3)
+    np.testing.assert_allclose(point, [0.4375, 1.0])
+    assert lo[0] < point[0] < hi[0] and lo[1] == hi[1] == 1.0
+    again = bootstrap_ci(scores, random_state=3)
+    np.testing.assert_array_equal(lo, again[1])
+    single = bootstrap_ci(scores[:1])
+    np.testing.assert_array_equal(single[1], single[0])
+
+
+def test_coverage_figures_from_a_results_table(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from goalgan_core.study import point_mass_figures
+
+    rows = []
+    for env, dim in (("point-maze", 2), ("point-nd", 3)):
+        for method in ("goal-gan", "uniform"):
+            for seed in (0, 1):
+                for it in range(4):
+                    rows.append({"env": env, "task": env if env != "point-nd" else f"{env}-{dim}", "dim": dim,
+                                 "method": method, "seed": seed, "outer_iteration": it,
+                                 "coverage": it / 4 if method == "goal-gan" else 0.1})
+    paths = point_mass_figures(pd.DataFrame(rows), "smoke", "code", tmp_path / "results", tmp_path / "figs")
+    names = sorted(p.name for p in paths)
+    assert names == ["coverage_point_maze.png", "coverage_vs_dim_point_nd.png"]
+    import json
+
+    side = json.loads((tmp_path / "figs" / "coverage_point_maze.json").read_text())
+    assert side["seeds"] == [0, 1] and side["scale"] == "smoke" and len(side["runs"]) == 4

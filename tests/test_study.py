@@ -1,0 +1,21 @@
+"""The study runner reuses finished runs and resumes interrupted ones."""
+
+from goalgan_core.study import RunSpec, load_study, run_dir, run_study
+from goalgan_core.experiment import run_experiment
+from goalgan_core.config import build_config
+from goalgan_core.results import RunStore
+
+
+def test_study_runs_reuses_and_resumes(tmp_path):
+    specs = [RunSpec("point-nd", "uniform", 0, dim=2), RunSpec("point-nd", "goal-gan", 0, dim=2)]
+    # an interrupted run of the second spec
+    cfg = build_config("point-nd", "goal-gan", 0, "smoke", "code", dim=2)
+    run_experiment(cfg, run_dir(tmp_path, "smoke", "code", specs[1]), stop_after=1)
+    logs = []
+    assert run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append) == []
+    assert len(logs) == 2
+    table = load_study(specs, "smoke", "code", tmp_path)
+    assert sorted(table.groupby("method")["outer_iteration"].max().tolist()) == [4, 4]
+    first = RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime
+    run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append)  # nothing left to do
+    assert RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime == first
