@@ -1,6 +1,7 @@
 # Two commands do all set-up on a fresh machine (see README): `make figures` and `make test`.
 VENV := .venv
 SCALE ?= quick
+PROFILE ?= code
 SEEDS ?= 0 1 2
 JOBS ?= 2
 RESULTS ?= results
@@ -17,7 +18,7 @@ test: venv
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
 
 figures: venv
-	$(VENV)/bin/goalgan study --scale $(SCALE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
+	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
 
 bench: venv
 	EXTRAS=bench bash scripts/setup_venv.sh

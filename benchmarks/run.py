@@ -1,9 +1,11 @@
 """Benchmarks: our hot paths against well-kept libraries, measured in the same run.
 
 (a) rollout collection, policy in the loop, env-steps/s:
-    ours   - the batched numpy point-mass U-maze collector (goalgan_core.rollouts.collect)
-    torch  - the same collector with a torch policy forward instead of the numpy snapshot
+    ours   - the batched numpy point-mass U-maze collector (goalgan_core.rollouts.collect), 4000
+             episodes side by side (and 128, the training setting)
     gymrob - gymnasium-robotics PointMaze_UMaze-v3 stepped one env at a time through gymnasium
+    plus the policy forward alone, numpy float32 vs torch, at 128 and 2000 rows: why
+    ``numpy_actor`` uses numpy for small batches and torch for large ones
 (b) TRPO training on the point-mass U-maze for the same env steps and network sizes:
     ours   - goalgan_core's learner (batched collector, closed-form Fisher product)
     sb3    - sb3-contrib TRPO on our single gymnasium env (observation + goal flattened)
@@ -34,22 +36,39 @@ from goalgan_core.rollouts import GoalSchedule, collect
 HIDDEN = (64, 64)
 
 
-def collection_ours(n_episodes: int, n_slots: int, torch_policy: bool = False) -> float:
+def collection_ours(n_episodes: int, n_slots: int) -> float:
     task = make_task(EnvConfig(name="point-maze"))
     policy = GaussianMLPPolicy(task.obs_dim + task.goal_dim, task.action_dim, HIDDEN)
     rng = np.random.default_rng(0)
     goals = task.sample_feasible(n_episodes, rng)
-    if torch_policy:
-        def act(inputs, rng):
-            with torch.no_grad():
-                mean, log_std = policy(torch.as_tensor(inputs, dtype=torch.float32))
-                return (mean + log_std.exp() * torch.randn_like(mean)).numpy().astype(np.float64)
-    else:
-        act = policy.numpy_actor()
     start = time.perf_counter()
-    batch = collect(task, act, goals, GoalSchedule(len(goals), rng), rng, budget=n_episodes, unit="episodes",
-                    n_slots=n_slots)
+    batch = collect(task, policy.numpy_actor(), goals, GoalSchedule(len(goals), rng), rng, budget=n_episodes,
+                    unit="episodes", n_slots=n_slots)
     return batch.n_steps / (time.perf_counter() - start)
+
+
+def policy_forward_us(rows: int, backend: str, calls: int = 200) -> float:
+    """Microseconds per mean-action evaluation of the 64-64 policy on ``rows`` inputs."""
+    policy = GaussianMLPPolicy(6, 2, HIDDEN)
+    x = np.random.default_rng(0).normal(size=(rows, 6)).astype(np.float32)
+    if backend == "torch":
+        def forward():
+            with torch.no_grad():
+                return policy.mean_net(torch.from_numpy(x)).numpy()
+    else:
+        weights = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy())
+                   for m in policy.mean_net if isinstance(m, torch.nn.Linear)]
+
+        def forward():
+            h = x
+            for w, b in weights[:-1]:
+                h = np.tanh(h @ w + b)
+            return h @ weights[-1][0] + weights[-1][1]
+    forward()
+    start = time.perf_counter()
+    for _ in range(calls):
+        forward()
+    return (time.perf_counter() - start) / calls * 1e6
 
 
 def collection_gymnasium_robotics(n_steps: int) -> float:
@@ -114,18 +133,22 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    episodes, gym_steps = (400, 5000) if args.quick else (2000, 20000)
+    episodes, gym_steps = (4000, 5000) if args.quick else (8000, 20000)
     trpo_iters, trpo_steps = (2, 10000) if args.quick else (5, 20000)
     results: dict[str, float] = {}
-    results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=1000)
-    results["collect_ours_128_slots_steps_per_s"] = collection_ours(episodes, n_slots=128)
-    results["collect_torch_policy_steps_per_s"] = collection_ours(episodes, n_slots=1000, torch_policy=True)
+    results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=4000)
+    results["collect_ours_128_slots_steps_per_s"] = collection_ours(episodes // 4, n_slots=128)
     results["collect_gymnasium_robotics_steps_per_s"] = collection_gymnasium_robotics(gym_steps)
+    for rows in (128, 2000):
+        for backend in ("numpy", "torch"):
+            results[f"policy_forward_{backend}_{rows}_rows_us"] = policy_forward_us(rows, backend)
     results["trpo_ours_s"] = trpo_ours(trpo_iters, trpo_steps)
     results["trpo_sb3_contrib_s"] = trpo_sb3(trpo_iters, trpo_steps)
     ratios = {
         "collect_ours_vs_gymnasium_robotics": results["collect_ours_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
-        "collect_numpy_vs_torch_policy": results["collect_ours_steps_per_s"] / results["collect_torch_policy_steps_per_s"],
+        "collect_ours_128_slots_vs_gymnasium_robotics": results["collect_ours_128_slots_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
+        "forward_128_rows_torch_over_numpy": results["policy_forward_torch_128_rows_us"] / results["policy_forward_numpy_128_rows_us"],
+        "forward_2000_rows_numpy_over_torch": results["policy_forward_numpy_2000_rows_us"] / results["policy_forward_torch_2000_rows_us"],
         "trpo_sb3_contrib_time_over_ours": results["trpo_sb3_contrib_s"] / results["trpo_ours_s"],
     }
     for key, value in results.items():

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -60,11 +61,17 @@ class Maze:
 
     def is_free(self, points: np.ndarray) -> np.ndarray:
         """True where a point lies inside a free cell (vectorised over leading axes)."""
-        rows, cols = self.cell_index(points)
-        inside = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
-        out = np.zeros(rows.shape, dtype=bool)
-        out[inside] = self.free[rows[inside], cols[inside]]
-        return out
+        return self.free_at(*self.cell_index(points))
+
+    def free_at(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """True where grid cell (row, col) is free; cells outside the grid are walls."""
+        padded = self._padded_free
+        return padded[np.clip(rows + 1, 0, padded.shape[0] - 1), np.clip(cols + 1, 0, padded.shape[1] - 1)]
+
+    @cached_property
+    def _padded_free(self) -> np.ndarray:
+        """The free grid with a wall border, so that out-of-grid lookups clip onto a wall."""
+        return np.pad(self.free, 1, constant_values=False)
 
     def free_cell_centres(self) -> np.ndarray:
         """Centres of all free cells, shape (n_free, 2), bottom row first."""

@@ -91,22 +91,21 @@ class PointMassTask(GoalTask):
         return np.concatenate([p_new, v_new], axis=1), np.ones(len(state), dtype=bool)
 
     def _collide(self, p: np.ndarray, p_new: np.ndarray, v_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        blocked = ~self.maze.is_free(p_new)
+        maze = self.maze
+        rows, cols = maze.cell_index(p_new)
+        blocked = ~maze.free_at(rows, cols)
         if not blocked.any():
             return p_new, v_new
         idx = np.nonzero(blocked)[0]
-        old, new = p[idx], p_new[idx]
-        x_only = np.stack([new[:, 0], old[:, 1]], axis=1)
-        y_only = np.stack([old[:, 0], new[:, 1]], axis=1)
-        keep_x = self.maze.is_free(x_only)
-        keep_y = self.maze.is_free(y_only) & ~keep_x  # at a corner, slide along one axis only
-        resolved = old.copy()
-        resolved[keep_x] = x_only[keep_x]
-        resolved[keep_y] = y_only[keep_y]
+        old_rows, old_cols = maze.cell_index(p[idx])
+        keep_x = maze.free_at(old_rows, cols[idx])  # x moves, y stays: free?
+        keep_y = maze.free_at(rows[idx], old_cols) & ~keep_x  # at a corner, slide along x only
+        resolved = p[idx].copy()
+        resolved[keep_x, 0] = p_new[idx[keep_x], 0]
+        resolved[keep_y, 1] = p_new[idx[keep_y], 1]
         vel = v_new[idx]
-        vel[:, 1] = np.where(keep_x, 0.0, vel[:, 1])
-        vel[:, 0] = np.where(keep_y, 0.0, vel[:, 0])
-        vel[~keep_x & ~keep_y] = 0.0
+        vel[~keep_y, 1] = 0.0  # y was blocked (x slides on, or nothing moves)
+        vel[~keep_x, 0] = 0.0  # x was blocked
         p_new, v_new = p_new.copy(), v_new.copy()
         p_new[idx], v_new[idx] = resolved, vel
         return p_new, v_new

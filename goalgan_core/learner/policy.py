@@ -8,12 +8,17 @@ of the collector is several times faster than a torch forward (benchmarks/ measu
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Callable
 
 import numpy as np
 import torch
 from torch import nn
+
+
+TORCH_BATCH_THRESHOLD = 512
+"""Rows from which ``numpy_actor`` evaluates the network with torch instead of numpy."""
 
 
 class GaussianMLPPolicy(nn.Module):
@@ -49,17 +54,27 @@ class GaussianMLPPolicy(nn.Module):
         return gaussian_log_prob(actions, mean, log_std)
 
     def numpy_actor(self) -> Callable[[np.ndarray, np.random.Generator | None], np.ndarray]:
-        """A numpy snapshot of the current weights: ``act(inputs, rng)`` samples actions
-        (``rng=None`` returns the mean). Take a new snapshot after every update."""
+        """A snapshot of the current weights as ``act(inputs, rng)`` on numpy arrays: samples
+        actions (``rng=None`` returns the mean). Take a new snapshot after every update.
+
+        Small batches run the network in numpy float32 (no torch dispatch overhead: about 3x
+        faster at 128 rows); large ones in torch, whose vectorised tanh wins from about a
+        thousand rows (benchmarks/run.py measures both). Noise always comes from ``rng``.
+        """
         weights = [(m.weight.detach().numpy().T.astype(np.float32), m.bias.detach().numpy().astype(np.float32))
                    for m in self.mean_net if isinstance(m, nn.Linear)]
         std = np.exp(self.log_std.detach().numpy().astype(np.float64))
+        net = copy.deepcopy(self.mean_net).requires_grad_(False)
 
         def act(inputs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
-            h = np.asarray(inputs, dtype=np.float32)  # float32 like the torch network, and faster
-            for w, b in weights[:-1]:
-                h = np.tanh(h @ w + b)
-            mean = (h @ weights[-1][0] + weights[-1][1]).astype(np.float64)
+            h = np.asarray(inputs, dtype=np.float32)
+            if len(h) >= TORCH_BATCH_THRESHOLD:
+                with torch.no_grad():
+                    mean = net(torch.from_numpy(h)).numpy().astype(np.float64)
+            else:
+                for w, b in weights[:-1]:
+                    h = np.tanh(h @ w + b)
+                mean = (h @ weights[-1][0] + weights[-1][1]).astype(np.float64)
             if rng is None:
                 return mean
             return mean + std * rng.standard_normal(mean.shape)
