@@ -27,7 +27,8 @@ import gymnasium
 import numpy as np
 import torch
 
-from goalgan_core.config import EnvConfig, build_config
+from goalgan_core.config import EnvConfig
+from goalgan_core.profiles import build_config
 from goalgan_core.envs import make_task
 from goalgan_core.experiment import Experiment
 from goalgan_core.learner.policy import GaussianMLPPolicy

@@ -11,7 +11,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
 __version__ = "0.1.0"
 
 from goalgan_core import envs  # noqa: F401  (registers the gymnasium ids)
-from goalgan_core.config import ExperimentConfig, build_config
+from goalgan_core.config import ExperimentConfig
+from goalgan_core.profiles import build_config
 
 
 def load_policy(run_dir):

@@ -77,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from goalgan_core.config import build_config
+    from goalgan_core.profiles import build_config
     from goalgan_core.experiment import run_experiment
 
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,

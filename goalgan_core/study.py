@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 
 import pandas as pd
 
-from goalgan_core.config import build_config
+from goalgan_core.profiles import build_config
 from goalgan_core.errors import GoalGANError
 from goalgan_core.results import RunStore, atomic_write_bytes
 

@@ -10,5 +10,4 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -c constraints.txt torch
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -c constraints.txt -e ".[${EXTRAS}]"
-.venv/bin/python -m ipykernel install --user --name python3 >/dev/null 2>&1 || true
 echo "virtual environment ready: .venv ($(.venv/bin/python -c 'import torch, goalgan_core; print("torch", torch.__version__, "goalgan", goalgan_core.__version__)'))"

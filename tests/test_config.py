@@ -1,6 +1,7 @@
 import pytest
 
-from goalgan_core.config import ExperimentConfig, build_config
+from goalgan_core.config import ExperimentConfig
+from goalgan_core.profiles import build_config
 from goalgan_core.errors import ConfigError
 
 

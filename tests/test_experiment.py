@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 import goalgan_core
-from goalgan_core.config import build_config
+from goalgan_core.profiles import build_config
 from goalgan_core.experiment import run_experiment
 from goalgan_core.results import RunStore
 

@@ -1,6 +1,6 @@
 """Learning happens: a short run raises coverage well above the initial policy's."""
 
-from goalgan_core.config import build_config
+from goalgan_core.profiles import build_config
 from goalgan_core.experiment import run_experiment
 
 

@@ -2,7 +2,7 @@
 
 from goalgan_core.study import RunSpec, load_study, run_dir, run_study
 from goalgan_core.experiment import run_experiment
-from goalgan_core.config import build_config
+from goalgan_core.profiles import build_config
 from goalgan_core.results import RunStore
 
 

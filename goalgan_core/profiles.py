@@ -1,0 +1,148 @@
+"""Profiles and scales: the values that fill ExperimentConfig, and ``build_config``.
+
+Two *profiles* give the algorithmic values (tabulated in the README):
+
+* ``supplement`` (default): the values written in the paper's supplement (B.3-B.5, A.1):
+  gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration, 400-step episodes with up to
+  5 m/s^2, generator 128-128 / discriminator 256-256 ReLU, 200 GAN iterations, unit-variance
+  goal noise, replay novelty radius = the success epsilon, N-dim policy 32-32 tanh; where the
+  supplement is silent, the code's value (see ``profile_values``).
+* ``code``: the values of the authors' code (rllab-curriculum): per environment, e.g. point maze
+  policy 64-64 with fixed std, gamma 0.99 / lambda 1, 20 000 steps per TRPO iteration, generator
+  256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
+  radius 0.3, on-policy states into the replay, c=1; N-dim: 200-step episodes, 2 m/s^2, labels from
+  3 new rollouts.
+
+Three *scales* set only budgets: ``smoke`` (seconds, CI), ``quick`` (minutes on a laptop core),
+``paper`` (the paper's budgets). Resolution order: field defaults <- profile <- scale <- ``--set``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Optional
+
+from goalgan_core.config import ENVS, PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
+from goalgan_core.errors import ConfigError
+
+
+def profile_values(profile: str, env: str) -> dict[str, Any]:
+    """Algorithmic values of a profile for an environment, as dotted keys."""
+    if profile == "supplement":
+        # Values the supplement states (B.3-B.5, A.1). Where it is silent we take the authors'
+        # code value (SPEC §6): LSGAN c = 1, fixed policy std and on-policy replay states in the
+        # mazes, and the maze policy size: B.5's 32-32 tanh policy is the N-dim point mass's
+        # ("accelerations in the N dimensions"); with it the U-maze plateaus at coverage ~0.53 at
+        # the quick scale (measured, README), so mazes use the code's 64-64.
+        values = {
+            "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 5.0,
+            "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
+            "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
+            "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
+            "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
+            "goals.discriminator_leaky_slope": 0.0,
+            "goals.gan_iterations": 200, "goals.pretrain_iterations": 200,
+            "goals.goal_noise": 1.0, "goals.replay_radius": None, "goals.replay_on_policy": 0,
+            "goals.lsgan_c": 1.0, "goals.label_source": "trpo",
+            "eval.n_rollouts": 3,
+        }
+        if env != "point-nd":
+            values.update({"policy.hidden_sizes": (64, 64), "policy.learn_std": False,
+                           "goals.replay_on_policy": 10000})
+        return values
+    if profile == "code":
+        common = {
+            "trpo.batch_size": 20000, "trpo.batch_unit": "steps",
+            "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
+            "goals.discriminator_leaky_slope": 0.1,
+            "goals.goal_noise": 0.5, "goals.replay_radius": 0.3, "goals.lsgan_c": 1.0,
+        }
+        if env == "point-nd":
+            return {**common,
+                    "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
+                    "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
+                    "trpo.gamma": 0.995, "trpo.gae_lambda": 1.0,
+                    "goals.gan_iterations": 100, "goals.pretrain_iterations": 30,
+                    "goals.replay_on_policy": 0, "goals.label_source": "rollouts",
+                    "eval.n_goals": 50, "eval.n_rollouts": 1}
+        return {**common,
+                "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 4.8,
+                "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
+                "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
+                "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
+                "goals.replay_on_policy": 10000, "goals.label_source": "trpo",
+                "eval.n_rollouts": 3}
+    raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+
+
+def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
+    """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
+    episodes = base["trpo.batch_unit"] == "episodes"
+    batch = int(base["trpo.batch_size"])
+    if scale == "paper":
+        return {"run.outer_iterations": 100 if env == "point-nd" else 300}
+    if scale == "quick":
+        # Same batches as the profile (smaller ones leave too few goals attempted twice to label);
+        # fewer outer iterations, GAN iterations and replay insertions.
+        return {
+            "run.outer_iterations": 60,
+            "goals.gan_iterations": min(int(base["goals.gan_iterations"]), 100),
+            "goals.pretrain_iterations": min(int(base["goals.pretrain_iterations"]), 100),
+            "goals.init_states": 5000,
+            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 2000),
+            "run.checkpoint_every": 10,
+        }
+    if scale == "smoke":
+        return {
+            "run.outer_iterations": 4,
+            "trpo.inner_iterations": 2,
+            "trpo.batch_size": 30 if episodes else 6000,
+            "goals.n_new_goals": 40, "goals.n_old_goals": 20,
+            "goals.gan_iterations": 30, "goals.pretrain_iterations": 30,
+            "goals.init_states": 1000,
+            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 500),
+            "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2,
+            "run.checkpoint_every": 2,
+        }
+    raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+
+
+def build_config(
+    env: str = "point-maze",
+    method: str = "goal-gan",
+    seed: int = 0,
+    scale: str = "quick",
+    profile: str = "supplement",
+    dim: Optional[int] = None,
+    maze_file: Optional[str] = None,
+    overrides: Optional[dict[str, str]] = None,
+) -> ExperimentConfig:
+    """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config."""
+    if env not in ENVS:
+        raise ConfigError(f"env {env!r} is unknown; choose one of {', '.join(ENVS)}")
+    if profile not in PROFILES:
+        raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+    if scale not in SCALES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    if dim is not None and env != "point-nd":
+        raise ConfigError(f"--dim is only for env point-nd (got env {env!r}); drop --dim")
+    if maze_file is not None and env != "maze":
+        raise ConfigError(f"--maze-file is only for env 'maze' (got env {env!r}); use --env maze")
+    values = profile_values(profile, env)
+    values.update(scale_values(scale, env, values))
+    values.update({"env.name": env, "run.method": method, "run.seed": seed,
+                   "run.scale": scale, "run.profile": profile})
+    if dim is not None:
+        values["env.dim"] = dim
+    if maze_file is not None:
+        values["env.maze_file"] = maze_file
+    data: dict[str, dict[str, Any]] = {f.name: {} for f in dataclasses.fields(ExperimentConfig)}
+    for key, value in values.items():
+        section, name = key.split(".")
+        data[section][name] = value
+    for key, text in (overrides or {}).items():
+        section, name, tp = resolve_key(key)
+        data[section][name] = parse_value(text, tp, key)
+    return ExperimentConfig.from_dict(data)
+
+
