@@ -102,8 +102,15 @@ def _study(args: argparse.Namespace) -> int:
     print(f"point-mass study: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.jobs} at a time")
     failures = run_study(specs, args.scale, args.profile, Path(args.results), args.jobs)
     metrics = load_study(specs, args.scale, args.profile, Path(args.results))
+    from goalgan_core.results import atomic_write_bytes
+    from goalgan_core.study import summary_markdown
+
     for path in point_mass_figures(metrics, args.scale, args.profile, Path(args.results), Path(args.figures)):
         print(f"wrote {path}")
+    if not metrics.empty:
+        summary = summary_markdown(metrics, args.scale, args.profile)
+        atomic_write_bytes(Path(args.figures) / "SUMMARY.md", summary.encode())
+        print(summary)
     for failure in failures:
         print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
     return 1 if failures else 0

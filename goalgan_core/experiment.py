@@ -23,14 +23,14 @@ import torch
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.registry import make_task
 from goalgan_core.evaluation import Coverage, evaluate_coverage
-from goalgan_core.goals import make_generator
+from goalgan_core.goals import GoalOutcomes, make_generator
 from goalgan_core.goals.labels import goid_labels, label_fractions
 from goalgan_core.learner.baseline import LinearFeatureBaseline
 from goalgan_core.learner.gae import gae_advantages
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.learner.trpo import trpo_update
 from goalgan_core.results import RunStore
-from goalgan_core.rollouts import Batch, FixedGoalOrder, GoalSchedule, collect, success_counts
+from goalgan_core.rollouts import Batch, Episodes, FixedGoalOrder, GoalSchedule, collect, success_counts
 from goalgan_core.seeding import derived_rng, seed_everything
 
 EVAL_STREAM = 1
@@ -91,16 +91,13 @@ class Experiment:
                 "train/surrogate_improvement": stats.loss_before - stats.loss_after,
                 "train/explained_variance": explained}
 
-    def label(self, goals: np.ndarray, episodes: list) -> tuple[Any, int]:
+    def label(self, goals: np.ndarray, episodes: list) -> tuple[GoalOutcomes, int]:
         """GOID labels from the pooled policy-update rollouts, or from new rollouts."""
         g = self.cfg.goals
         extra_steps = 0
         if g.label_source == "trpo":
-            attempts = np.zeros(len(goals))
-            successes = np.zeros(len(goals))
-            for eps in episodes:
-                a, s = success_counts(eps, len(goals))
-                attempts, successes = attempts + a, successes + s
+            pooled = Episodes(*(np.concatenate(parts) for parts in zip(*episodes)))
+            attempts, successes = success_counts(pooled, len(goals))
         else:
             order = np.repeat(np.arange(len(goals)), g.label_rollouts)
             eps = collect(self.task, self.policy.numpy_actor(), goals, FixedGoalOrder(order), self.rng,

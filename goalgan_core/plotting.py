@@ -69,3 +69,52 @@ def plot_coverage_vs_dim(final: pd.DataFrame, ax=None, title: str | None = None)
     if title:
         ax.set_title(title)
     return ax
+
+
+GOAL_COLOURS = {"high": "tab:green", "goid": "tab:blue", "low": "tab:red", "unlabelled": "lightgrey"}
+GOAL_LEGEND = {"high": "High rewards", "goid": "Good goals (GOID)", "low": "Low rewards",
+               "unlabelled": "Fewer than 2 attempts"}
+
+
+def draw_walls(ax, maze) -> None:
+    """Grey squares for the wall cells of a ``Maze``; axes limited to its goal box."""
+    half = maze.cell_size / 2
+    for centre in maze.wall_cell_centres():
+        ax.add_patch(plt.Rectangle(centre - half, maze.cell_size, maze.cell_size, color="0.6", linewidth=0))
+    ax.set_xlim(maze.low[0], maze.high[0])
+    ax.set_ylim(maze.low[1], maze.high[1])
+    ax.set_aspect("equal")
+
+
+def goal_categories(mean_return: np.ndarray, labelled: np.ndarray, goid: np.ndarray, r_max: float) -> np.ndarray:
+    """'high' / 'goid' / 'low' / 'unlabelled' per goal, the paper's colour convention."""
+    cat = np.where(goid, "goid", np.where(mean_return > r_max, "high", "low"))
+    return np.where(labelled, cat, "unlabelled")
+
+
+def plot_goals(goals: np.ndarray, categories: np.ndarray, maze=None, ax=None, title: str | None = None):
+    """Scatter of training goals coloured high reward (green), GOID (blue), low reward (red)."""
+    ax = ax or plt.subplots(figsize=(4, 4))[1]
+    if maze is not None:
+        draw_walls(ax, maze)
+    for cat, colour in GOAL_COLOURS.items():
+        keep = categories == cat
+        if keep.any():
+            ax.scatter(goals[keep, 0], goals[keep, 1], s=7, color=colour, label=GOAL_LEGEND[cat])
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def plot_coverage_map(test_goals: np.ndarray, success: np.ndarray, cell: float, maze=None, ax=None,
+                      title: str | None = None):
+    """Heatmap of success per test goal (one square per goal, jet 0-1), walls drawn."""
+    ax = ax or plt.subplots(figsize=(4, 4))[1]
+    if maze is not None:
+        draw_walls(ax, maze)
+    cmap = plt.get_cmap("jet")
+    for (x, y), value in zip(test_goals, success):
+        ax.add_patch(plt.Rectangle((x - cell / 2, y - cell / 2), cell, cell, color=cmap(float(value)), linewidth=0))
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax

@@ -19,3 +19,15 @@ def test_study_runs_reuses_and_resumes(tmp_path):
     first = RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime
     run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append)  # nothing left to do
     assert RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime == first
+
+
+def test_goal_snapshot_figure_from_a_real_run(tmp_path):
+    from goalgan_core.study import point_mass_figures
+
+    spec = RunSpec("point-maze", "goal-gan", 0)
+    assert run_study([spec], "smoke", "supplement", tmp_path, jobs=1, log=lambda _: None) == []
+    table = load_study([spec], "smoke", "supplement", tmp_path)
+    paths = point_mass_figures(table, "smoke", "supplement", tmp_path, tmp_path / "figs")
+    names = {p.name for p in paths}
+    assert {"coverage_point_maze.png", "goals_coverage_point_maze.png"} <= names
+    assert (tmp_path / "figs" / "goals_coverage_point_maze.json").exists()
