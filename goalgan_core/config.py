@@ -235,6 +235,7 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         _check(self.method in METHODS, f"run.method={self.method!r} is unknown; choose one of {', '.join(METHODS)}")
+        _check(0 <= self.seed < 2**63, f"run.seed={self.seed} must be a non-negative integer")
         _check(self.outer_iterations >= 1, f"run.outer_iterations={self.outer_iterations} must be >= 1")
         _check(self.checkpoint_every >= 1, f"run.checkpoint_every={self.checkpoint_every} must be >= 1")
         _check(self.profile in PROFILES, f"run.profile={self.profile!r} is unknown; choose one of {', '.join(PROFILES)}")

@@ -102,6 +102,8 @@ class RunStore:
         (the stored one is used so that nothing can drift).
         """
         config_path = self.dir / "config.json"
+        if self.dir.exists() and not self.dir.is_dir():
+            raise ResultsError(f"{self.dir} is a file, not a directory; choose another --out")
         if config_path.exists():
             if not resume:
                 raise ResultsError(f"{self.dir} already holds a run; pass --resume to continue it, "

@@ -26,6 +26,7 @@ def _run(capsys, *argv):
     (["run", "--env", "point-nd", "--dim", "11", "--out", "x"], "env.dim=11 is out of range"),
     (["run", "--env", "maze", "--out", "x"], "needs a maze file"),
     (["run", "--env", "point-maze"], "the following arguments are required: --out"),
+    (["run", "--env", "point-maze", "--seed", "-3", "--out", "x"], "run.seed=-3 must be a non-negative integer"),
 ])
 def test_bad_arguments_give_one_line_errors(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -71,6 +72,9 @@ def test_unwritable_output_directory(capsys, tmp_path):
     blocker.write_text("not a directory")
     code, err = _run(capsys, "run", "--env", "point-maze", "--scale", "smoke", "--out", str(blocker / "run"))
     assert code == 2 and "choose a writable --out" in err
+    code, err = _run(capsys, "run", "--env", "point-maze", "--scale", "smoke", "--out", str(blocker))
+    assert code == 2 and "is a file, not a directory" in err
+    assert blocker.read_text() == "not a directory"
 
 
 def test_corrupt_results_file_is_reported(capsys, tmp_path):
