@@ -66,7 +66,9 @@ class Maze:
     def free_at(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """True where grid cell (row, col) is free; cells outside the grid are walls."""
         padded = self._padded_free
-        return padded[np.clip(rows + 1, 0, padded.shape[0] - 1), np.clip(cols + 1, 0, padded.shape[1] - 1)]
+        r = np.minimum(np.maximum(rows + 1, 0), padded.shape[0] - 1)
+        c = np.minimum(np.maximum(cols + 1, 0), padded.shape[1] - 1)
+        return padded[r, c]
 
     @cached_property
     def _padded_free(self) -> np.ndarray:

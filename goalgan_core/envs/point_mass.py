@@ -79,16 +79,20 @@ class PointMassTask(GoalTask):
         return state
 
     def step_batch(self, state: np.ndarray, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # min/max instead of np.clip: same values, a fraction of the dispatch cost on this hot path
         d = self.dim
         p, v = state[:, :d], state[:, d:]
-        a = np.clip(action, -1.0, 1.0) * self.accel_max
-        v_new = np.clip(v + a * DT, -self.v_max, self.v_max)
+        a = np.minimum(np.maximum(action, -1.0), 1.0) * self.accel_max
+        v_new = v + a * DT
+        np.minimum(np.maximum(v_new, -self.v_max, out=v_new), self.v_max, out=v_new)
         p_new = p + v_new * DT
         if self.maze is not None:
             p_new, v_new = self._collide(p, p_new, v_new)
         else:
-            p_new = np.clip(p_new, self.feasible_low, self.feasible_high)
-        return np.concatenate([p_new, v_new], axis=1), np.ones(len(state), dtype=bool)
+            np.minimum(np.maximum(p_new, self.feasible_low, out=p_new), self.feasible_high, out=p_new)
+        out = np.empty_like(state)
+        out[:, :d], out[:, d:] = p_new, v_new
+        return out, np.ones(len(state), dtype=bool)
 
     def _collide(self, p: np.ndarray, p_new: np.ndarray, v_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         maze = self.maze
@@ -106,7 +110,6 @@ class PointMassTask(GoalTask):
         vel = v_new[idx]
         vel[~keep_y, 1] = 0.0  # y was blocked (x slides on, or nothing moves)
         vel[~keep_x, 0] = 0.0  # x was blocked
-        p_new, v_new = p_new.copy(), v_new.copy()
         p_new[idx], v_new[idx] = resolved, vel
         return p_new, v_new
 
