@@ -27,18 +27,23 @@ def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:
     return table.to_numpy(), table.columns.to_numpy()
 
 
+def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, marker: str | None = None) -> None:
+    """One line (mean over seeds) and bootstrap band per method, over the x values every seed reached."""
+    for method, group in frame.groupby("method", sort=False):
+        scores, x = _pivot(group, "coverage", x_column)
+        keep = ~np.isnan(scores).any(axis=0)
+        mean, lo, hi = bootstrap_ci(scores[:, keep])
+        colour = METHOD_COLOURS.get(method)
+        label = METHOD_LABELS.get(method, method) + (f" ({scores.shape[0]} seeds)" if label_seeds else "")
+        ax.plot(x[keep], mean, color=colour, marker=marker, label=label)
+        ax.fill_between(x[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
+
+
 def plot_coverage_curves(metrics: pd.DataFrame, ax=None, title: str | None = None):
     """Coverage vs outer iteration, one line and band per method. ``metrics`` has columns
     method, seed, outer_iteration, coverage."""
     ax = ax or plt.subplots(figsize=(5, 3.6))[1]
-    for method, group in metrics.groupby("method", sort=False):
-        scores, x = _pivot(group, "coverage", "outer_iteration")
-        keep = ~np.isnan(scores).any(axis=0)  # only iterations every seed reached
-        mean, lo, hi = bootstrap_ci(scores[:, keep])
-        colour = METHOD_COLOURS.get(method)
-        n = scores.shape[0]
-        ax.plot(x[keep], mean, color=colour, label=f"{METHOD_LABELS.get(method, method)} ({n} seeds)")
-        ax.fill_between(x[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
+    _mean_with_band(ax, metrics, "outer_iteration", label_seeds=True)
     ax.set_xlabel("Outer Iterations")
     ax.set_ylabel("Coverage")
     ax.set_ylim(0, 1)
@@ -53,13 +58,7 @@ def plot_coverage_vs_dim(final: pd.DataFrame, ax=None, title: str | None = None)
     """Final coverage vs dimension N, one line and band per method. ``final`` has columns
     method, seed, dim, coverage (the coverage after the last outer iteration)."""
     ax = ax or plt.subplots(figsize=(5, 3.6))[1]
-    for method, group in final.groupby("method", sort=False):
-        scores, dims = _pivot(group, "coverage", "dim")
-        keep = ~np.isnan(scores).any(axis=0)
-        mean, lo, hi = bootstrap_ci(scores[:, keep])
-        colour = METHOD_COLOURS.get(method)
-        ax.plot(dims[keep], mean, marker="o", color=colour, label=METHOD_LABELS.get(method, method))
-        ax.fill_between(dims[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
+    _mean_with_band(ax, final, "dim", label_seeds=False, marker="o")
     ax.set_xlabel("Dimension")
     ax.set_ylabel("Coverage after the last iteration")
     ax.set_ylim(0, 1.02)

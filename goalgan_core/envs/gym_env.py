@@ -47,7 +47,23 @@ def _check_goals(goals: Any, n: int, task: GoalTask) -> np.ndarray:
     return np.broadcast_to(goals, (n, task.goal_dim)).copy()
 
 
-class GoalGANEnv(gymnasium.Env):
+class _GoalSurface:
+    """What both envs expose about the goal space: the box, feasibility and the reward."""
+
+    task: GoalTask
+
+    def is_feasible(self, goals: np.ndarray) -> np.ndarray:
+        return self.task.is_feasible(goals)
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        return self.task.compute_success(achieved_goal, desired_goal).astype(np.float64)
+
+    @property
+    def goal_space(self) -> spaces.Box:
+        return spaces.Box(self.task.goal_low, self.task.goal_high, dtype=np.float64)
+
+
+class GoalGANEnv(_GoalSurface, gymnasium.Env):
     """One episode of a goal task as a gymnasium env."""
 
     metadata = {"render_modes": []}
@@ -56,16 +72,9 @@ class GoalGANEnv(gymnasium.Env):
         self.task = _task_from_kwargs(task, env_kwargs)
         self.observation_space = _observation_space(self.task)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.task.action_dim,), dtype=np.float32)
-        self.goal_space = spaces.Box(self.task.goal_low, self.task.goal_high, dtype=np.float64)
         self._state = self.task.reset_batch(1, np.random.default_rng(0))
         self._goal = np.zeros((1, self.task.goal_dim))
         self._t = 0
-
-    def is_feasible(self, goals: np.ndarray) -> np.ndarray:
-        return self.task.is_feasible(goals)
-
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
-        return self.task.compute_success(achieved_goal, desired_goal).astype(np.float64)
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {"observation": self.task.observe(self._state)[0].copy(),
@@ -92,7 +101,7 @@ class GoalGANEnv(gymnasium.Env):
         return self._obs(), float(success), terminated, truncated, {"is_success": success}
 
 
-class GoalGANVectorEnv(VectorEnv):
+class GoalGANVectorEnv(_GoalSurface, VectorEnv):
     """``num_envs`` episodes stepped as one batch; same-step autoreset with uniform feasible goals
     (or the goals last passed to ``reset(options={"goal": ...})``, one per env, kept across resets)."""
 
@@ -106,18 +115,11 @@ class GoalGANVectorEnv(VectorEnv):
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.task.action_dim,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.goal_space = spaces.Box(self.task.goal_low, self.task.goal_high, dtype=np.float64)
         self._fixed_goals: np.ndarray | None = None
         self._np_random = np.random.default_rng()
         self._state = self.task.reset_batch(num_envs, self._np_random)
         self._goal = np.zeros((num_envs, self.task.goal_dim))
         self._t = np.zeros(num_envs, dtype=np.int64)
-
-    def is_feasible(self, goals: np.ndarray) -> np.ndarray:
-        return self.task.is_feasible(goals)
-
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
-        return self.task.compute_success(achieved_goal, desired_goal).astype(np.float64)
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {"observation": self.task.observe(self._state).copy(),
