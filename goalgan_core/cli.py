@@ -37,7 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--scale", default="quick", choices=SCALES)
     study.add_argument("--profile", default="supplement", choices=PROFILES)
     study.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    study.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    study.add_argument("--methods", nargs="+", default=["goal-gan", "uniform"], choices=METHODS,
+                       help="goal generators to run (default: goal-gan uniform)")
     study.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="N-dim point-mass dimensions")
     study.add_argument("--jobs", type=int, default=2, help="runs in parallel (one core each)")
     study.add_argument("--results", default="results", help="results tree (reused and resumed)")

@@ -17,7 +17,9 @@ from typing import Any, Optional
 from goalgan_core.errors import ConfigError
 
 ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd")
-METHODS = ("goal-gan", "uniform")
+METHODS = ("goal-gan", "uniform", "uniform-l2", "oracle", "oracle-feasible", "gan-fit-all",
+           "goal-gan-true-label", "goal-gan-progress", "self-play", "sagg-riac")
+"""Goal generators (SPEC §4, BASELINES.md); ``goalgan_core.goals.make_generator`` builds them."""
 PROFILES = ("supplement", "code")
 SCALES = ("smoke", "quick", "paper")
 
@@ -47,6 +49,9 @@ class EnvConfig:
     """Speed limit per dimension in m/s."""
     epsilon: Optional[float] = None
     """Success radius in goal space; None = the task's default (0.3 maze, 0.3*sqrt(N/2) N-dim)."""
+    dist_reward_weight: float = 0.0
+    """w of the dense shaping reward -w * ||f(s) - g|| added at every step (method uniform-l2;
+    the code's extend_dist_rew). The success reward and termination are kept."""
 
     def __post_init__(self) -> None:
         _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
@@ -58,6 +63,7 @@ class EnvConfig:
         _check(self.accel_max > 0, f"env.accel_max={self.accel_max} must be > 0")
         _check(self.v_max > 0, f"env.v_max={self.v_max} must be > 0")
         _check(self.epsilon is None or self.epsilon > 0, f"env.epsilon={self.epsilon} must be > 0")
+        _check(self.dist_reward_weight >= 0, f"env.dist_reward_weight={self.dist_reward_weight} must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -170,6 +176,10 @@ class GoalsConfig:
     replay_on_policy: int = 0
     """Goal-space states visited by the current policy added to the replay each iteration
     (code: 10 000 in mazes; 0 = off)."""
+    progress_threshold: float = 0.1
+    """goal-gan-progress: label 1 when |R̄_after - R̄_before| >= this (BASELINES.md §4, eps_LP)."""
+    progress_rollouts: int = 3
+    """goal-gan-progress: new rollouts per goal for each of the two success estimates."""
 
     def __post_init__(self) -> None:
         _check(self.n_new_goals >= 1, f"goals.n_new_goals={self.n_new_goals} must be >= 1")
@@ -197,6 +207,114 @@ class GoalsConfig:
         _check(self.replay_radius is None or self.replay_radius > 0,
                f"goals.replay_radius={self.replay_radius} must be > 0")
         _check(self.replay_on_policy >= 0, f"goals.replay_on_policy={self.replay_on_policy} must be >= 0")
+        _check(0 < self.progress_threshold <= 1, f"goals.progress_threshold={self.progress_threshold} must be in (0, 1]")
+        _check(self.progress_rollouts >= 1, f"goals.progress_rollouts={self.progress_rollouts} must be >= 1")
+
+
+@dataclass(frozen=True)
+class OracleConfig:
+    """Rejection-sampling oracle (SPEC §4): label uniform feasible goals with new rollouts, keep
+    the GOID ones. Its labelling rollouts are counted as teacher steps, not training steps."""
+
+    candidates: int = 300
+    """Uniform feasible goals labelled per round (Free Ant code: 300; Ant Maze: 10 per free cell)."""
+    keep: int = 50
+    """GOID goals wanted per outer iteration (Free Ant code: 50; Ant Maze: 40)."""
+    rollouts: int = 3
+    """New rollouts per candidate goal."""
+    max_rounds: int = 20
+    """Rounds before giving up with fewer goals (the code loops forever; when none is GOID the
+    last round's candidates are used, and the shortfall is logged)."""
+
+    def __post_init__(self) -> None:
+        _check(self.candidates >= 1, f"oracle.candidates={self.candidates} must be >= 1")
+        _check(self.keep >= 1, f"oracle.keep={self.keep} must be >= 1")
+        _check(self.rollouts >= 1, f"oracle.rollouts={self.rollouts} must be >= 1")
+        _check(self.max_rounds >= 1, f"oracle.max_rounds={self.max_rounds} must be >= 1")
+
+
+COMPETENCES = ("distance_ratio", "success")
+INTERESTS = ("window", "rllab_compat")
+MODE_DRAWS = ("per_goal", "fixed_counts")
+
+
+@dataclass(frozen=True)
+class SaggRiacConfig:
+    """SAGG-RIAC (BASELINES.md §2). Defaults: the supplement column of §2.7 and the [A] choices."""
+
+    n_goals: int = 300
+    """Goals self-generated per outer iteration (N_new; code 300, N-dim 200)."""
+    zeta: int = 100
+    """Window of competences over which a region's interest is computed."""
+    gmax: int = 100
+    """A region holding more entries than this is split (supplement 100; launchers 250/500)."""
+    p_modes: tuple[float, ...] = (0.7, 0.2, 0.1)
+    """Probabilities of mode 1 (interesting region), 2 (uniform), 3 (revisit worst goal)."""
+    mode_draw: str = "per_goal"
+    """'per_goal': each goal draws its mode (paper); 'fixed_counts': floor(N p_i) goals per mode (code)."""
+    mode3_sigma: float = 0.31622776601683794
+    """Std of mode 3's Gaussian noise in goal units: sqrt(0.1) (supplement: variance 0.1); code 0.1."""
+    competence: str = "distance_ratio"
+    """'distance_ratio': -||y_g - y_f|| / ||y_start - y_g|| clipped to [-1, 0], 0 on success;
+    'success': the episode's 0/1 success (every shipped launcher)."""
+    interest: str = "window"
+    """'window': 0.5 |mean(older) - mean(newer)| over the last min(n, zeta) entries;
+    'rllab_compat': the authors' slicing, divided by n (BASELINES.md §2.3 table)."""
+    split_candidates: int = 50
+    """Random (dimension, cut) candidates scored per split."""
+    split_when_score_zero: bool = True
+    """Split a full region even when every candidate scores 0 (the code; needed for Fig. 14's counts)."""
+    insert_reached: bool = True
+    """Also insert each episode's reached point y_f with top competence (supplement F.2)."""
+
+    def __post_init__(self) -> None:
+        _check(self.n_goals >= 1, f"sagg.n_goals={self.n_goals} must be >= 1")
+        _check(self.zeta >= 2, f"sagg.zeta={self.zeta} must be >= 2")
+        _check(self.gmax >= 1, f"sagg.gmax={self.gmax} must be >= 1")
+        _check(len(self.p_modes) == 3 and all(p >= 0 for p in self.p_modes)
+               and math.isclose(sum(self.p_modes), 1.0, abs_tol=1e-6),
+               f"sagg.p_modes={self.p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
+        _check(self.mode_draw in MODE_DRAWS,
+               f"sagg.mode_draw={self.mode_draw!r} is unknown; choose one of {', '.join(MODE_DRAWS)}")
+        _check(self.mode3_sigma >= 0, f"sagg.mode3_sigma={self.mode3_sigma} must be >= 0")
+        _check(self.competence in COMPETENCES,
+               f"sagg.competence={self.competence!r} is unknown; choose one of {', '.join(COMPETENCES)}")
+        _check(self.interest in INTERESTS,
+               f"sagg.interest={self.interest!r} is unknown; choose one of {', '.join(INTERESTS)}")
+        _check(self.split_candidates >= 1, f"sagg.split_candidates={self.split_candidates} must be >= 1")
+
+
+@dataclass(frozen=True)
+class SelfPlayConfig:
+    """Asymmetric self-play adapted to goal reaching (BASELINES.md §3.2, the code's repeat variant)."""
+
+    n_goals: int = 200
+    """Alice final points drawn (with replacement) as Bob's goals per outer iteration."""
+    horizon_factor: int = 2
+    """Alice's horizon is this times the task horizon (the budget is shared with Bob)."""
+    stop_threshold: float = 0.99
+    """Alice stops when tanh(a_stop) exceeds this."""
+    reward_scale: float = 1.0
+    """gamma in R_A = gamma * max(0, t_B - t_A)."""
+    min_bob_horizon: int = 5
+    """Bob's budget towards Alice's point is max(this, Alice's horizon - t_A)."""
+    alice_iterations: int = 1
+    """TRPO iterations of Alice per outer iteration (each on one TRPO batch)."""
+    alice_hidden: tuple[int, ...] = (64, 64)
+    """Alice's Gaussian MLP hidden widths."""
+    alice_init_std: float = 1.0
+    """Alice's initial action std (learned)."""
+
+    def __post_init__(self) -> None:
+        _check(self.n_goals >= 1, f"selfplay.n_goals={self.n_goals} must be >= 1")
+        _check(self.horizon_factor >= 1, f"selfplay.horizon_factor={self.horizon_factor} must be >= 1")
+        _check(0 < self.stop_threshold < 1, f"selfplay.stop_threshold={self.stop_threshold} must be in (0, 1)")
+        _check(self.reward_scale > 0, f"selfplay.reward_scale={self.reward_scale} must be > 0")
+        _check(self.min_bob_horizon >= 1, f"selfplay.min_bob_horizon={self.min_bob_horizon} must be >= 1")
+        _check(self.alice_iterations >= 1, f"selfplay.alice_iterations={self.alice_iterations} must be >= 1")
+        _check(len(self.alice_hidden) >= 1 and all(h >= 1 for h in self.alice_hidden),
+               f"selfplay.alice_hidden={self.alice_hidden} must be one or more positive widths")
+        _check(self.alice_init_std > 0, f"selfplay.alice_init_std={self.alice_init_std} must be > 0")
 
 
 @dataclass(frozen=True)
@@ -221,7 +339,7 @@ class RunConfig:
     """The outer loop and its bookkeeping."""
 
     method: str = "goal-gan"
-    """Goal generator: goal-gan or uniform."""
+    """Goal generator, one of METHODS (SPEC §4)."""
     seed: int = 0
     """Seed of every random stream of the run."""
     outer_iterations: int = 300
@@ -252,6 +370,16 @@ class ExperimentConfig:
     goals: GoalsConfig = field(default_factory=GoalsConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     run: RunConfig = field(default_factory=RunConfig)
+    oracle: OracleConfig = field(default_factory=OracleConfig)
+    sagg: SaggRiacConfig = field(default_factory=SaggRiacConfig)
+    selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
+
+    def __post_init__(self) -> None:
+        method = self.run.method
+        _check(method != "goal-gan-true-label" or self.goals.label_source == "rollouts",
+               "method goal-gan-true-label labels from new rollouts; drop --set goals.label_source=trpo")
+        _check(method != "uniform-l2" or self.env.dist_reward_weight > 0,
+               "method uniform-l2 needs env.dist_reward_weight > 0 (its default is 1)")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

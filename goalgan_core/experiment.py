@@ -8,6 +8,10 @@ One outer iteration (SPEC §1.2, authors' order):
 5. coverage over the test goals (logging only; drawn from its own random stream)
 Iteration 0 is the coverage of the initial policy; before it, the generator is initialised on
 goal-space states the initial policy visits (SPEC §1.7).
+
+Every method runs through this one loop; they differ only in the generator (``goals/``). Steps
+the policy trains on are ``env_steps``; steps a teacher spends on its own rollouts (labelling,
+Alice, the oracle's rejection sampling) are ``teacher_env_steps``; both are cumulative.
 """
 
 from __future__ import annotations
@@ -23,14 +27,13 @@ import torch
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.registry import make_task
 from goalgan_core.evaluation import Coverage, evaluate_coverage
-from goalgan_core.goals import GoalOutcomes, make_generator
+from goalgan_core.goals import GoalOutcomes, TeacherContext, make_generator
 from goalgan_core.goals.labels import goid_labels, label_fractions
 from goalgan_core.learner.baseline import LinearFeatureBaseline
-from goalgan_core.learner.gae import gae_advantages
 from goalgan_core.learner.policy import GaussianMLPPolicy
-from goalgan_core.learner.trpo import trpo_update
+from goalgan_core.learner.update import policy_update
 from goalgan_core.results import RunStore
-from goalgan_core.rollouts import Batch, Episodes, FixedGoalOrder, GoalSchedule, collect, success_counts
+from goalgan_core.rollouts import Batch, Episodes, GoalSchedule, collect, pool_episodes, success_counts
 from goalgan_core.seeding import derived_rng, seed_everything
 
 EVAL_STREAM = 1
@@ -47,12 +50,15 @@ class Experiment:
         self.policy = GaussianMLPPolicy(self.task.obs_dim + self.task.goal_dim, self.task.action_dim,
                                         cfg.policy.hidden_sizes, cfg.policy.init_std, cfg.policy.learn_std)
         self.baseline = LinearFeatureBaseline()
-        self.generator = make_generator(cfg, self.task.goal_low, self.task.goal_high, self.task.epsilon)
+        self.generator = make_generator(cfg, self.task)
+        self.context = TeacherContext(self.task, lambda: self.policy.numpy_actor(), cfg.trpo.n_envs)
+        self.generator.bind(self.context)
         self.test_goals = self.task.test_goals()
         self.iteration = 0
         self.env_steps = 0
         self.wall_time = 0.0
         self.last_goals: dict[str, np.ndarray] | None = None
+        self.last_teacher: dict[str, np.ndarray] = {}
         self.last_coverage: Coverage | None = None
 
     # ------------------------------------------------------------------ pieces
@@ -75,55 +81,40 @@ class Experiment:
 
     def policy_update(self, batch: Batch) -> dict[str, float]:
         """Baseline, GAE and one TRPO step on a batch of complete episodes."""
-        trpo = self.cfg.trpo
-        mask = batch.active
-        inputs, t = batch.inputs[mask], batch.t[mask]
-        values = np.zeros(mask.shape)
-        values[mask] = self.baseline.predict(inputs, t)
-        adv, returns = gae_advantages(batch.rewards, values, batch.dones, trpo.gamma, trpo.gae_lambda)
-        self.baseline.fit(inputs, t, returns[mask])
-        stats = trpo_update(self.policy, torch.as_tensor(inputs, dtype=torch.float32),
-                            torch.as_tensor(batch.actions[mask], dtype=torch.float32),
-                            torch.as_tensor(adv[mask], dtype=torch.float32), trpo)
-        ret_var = returns[mask].var()
-        explained = float(1 - (returns[mask] - values[mask]).var() / ret_var) if ret_var > 0 else float("nan")
-        return {"train/mean_kl": stats.mean_kl, "train/linesearch_success": float(stats.linesearch_success),
-                "train/surrogate_improvement": stats.loss_before - stats.loss_after,
-                "train/explained_variance": explained}
+        return policy_update(self.policy, self.baseline, batch, self.cfg.trpo)
 
-    def label(self, goals: np.ndarray, episodes: list) -> tuple[GoalOutcomes, int]:
-        """GOID labels from the pooled policy-update rollouts, or from new rollouts."""
+    def label(self, goals: np.ndarray, episodes: list[Episodes]) -> GoalOutcomes:
+        """GOID labels from the pooled policy-update rollouts, or from new rollouts (teacher steps)."""
         g = self.cfg.goals
-        extra_steps = 0
+        pooled = pool_episodes(episodes)
         if g.label_source == "trpo":
-            pooled = Episodes(*(np.concatenate(parts) for parts in zip(*episodes)))
             attempts, successes = success_counts(pooled, len(goals))
         else:
-            order = np.repeat(np.arange(len(goals)), g.label_rollouts)
-            eps = collect(self.task, self.policy.numpy_actor(), goals, FixedGoalOrder(order), self.rng,
-                          budget=len(order), unit="episodes", n_slots=self.cfg.trpo.n_envs, record=False)
-            attempts, successes = success_counts(eps, len(goals))
-            extra_steps = int(eps.length.sum())
-        return goid_labels(goals, attempts, successes, g.r_min, g.r_max, g.min_attempts), extra_steps
+            attempts, successes = self.context.rollout_successes(goals, g.label_rollouts, self.rng)
+        outcomes = goid_labels(goals, attempts, successes, g.r_min, g.r_max, g.min_attempts)
+        return outcomes._replace(episodes=pooled)
 
     # ------------------------------------------------------------------ one outer iteration
     def step(self) -> dict[str, Any]:
         cfg = self.cfg
         start = time.perf_counter()
         self.iteration += 1
+        teacher_before = self.context.steps
         goals = self.generator.sample(self.rng)
         schedule = GoalSchedule(len(goals), self.rng)
         episodes, updates = [], []
         batch = None
         for _ in range(cfg.trpo.inner_iterations):
             batch = collect(self.task, self.policy.numpy_actor(), goals, schedule, self.rng,
-                            budget=cfg.trpo.batch_size, unit=cfg.trpo.batch_unit, n_slots=cfg.trpo.n_envs)
+                            budget=cfg.trpo.batch_size, unit=cfg.trpo.batch_unit, n_slots=cfg.trpo.n_envs,
+                            dist_reward_weight=cfg.env.dist_reward_weight)
             self.env_steps += batch.n_steps
             episodes.append(batch.episodes)
             updates.append(self.policy_update(batch))
-        outcomes, label_steps = self.label(goals, episodes)
+        outcomes = self.label(goals, episodes)
         visited = batch.achieved[batch.active]
         gen_logs = self.generator.update(outcomes, visited, self.rng)
+        self.last_teacher = self.generator.snapshot()
         coverage = self.evaluate()
         self.wall_time += time.perf_counter() - start
         self.last_goals = {"goals": goals, "attempts": outcomes.attempts, "mean_return": outcomes.mean_return,
@@ -132,7 +123,8 @@ class Experiment:
         train_success = float(np.mean(np.concatenate([e.success for e in episodes])))
         row = self._row(coverage)
         row.update({"n_goals": len(goals), **label_fractions(outcomes, cfg.goals.r_min, cfg.goals.r_max),
-                    "label_env_steps": label_steps, "train/success_rate": train_success,
+                    "teacher_env_steps_iter": self.context.steps - teacher_before,
+                    "train/success_rate": train_success,
                     "train/policy_std": float(self.policy.log_std.detach().exp().mean())})
         for key in updates[0]:
             row[key] = float(np.mean([u[key] for u in updates]))
@@ -141,7 +133,7 @@ class Experiment:
 
     def _row(self, coverage: Coverage) -> dict[str, Any]:
         return {"outer_iteration": self.iteration, "coverage": coverage.coverage, "env_steps": self.env_steps,
-                "wall_time_s": self.wall_time, "replay_size": self.generator.replay_size,
+                "teacher_env_steps": self.context.steps, "wall_time_s": self.wall_time, "replay_size": self.generator.replay_size,
                 "eval_env_steps": coverage.env_steps}
 
     def start(self) -> dict[str, Any]:
@@ -156,12 +148,14 @@ class Experiment:
     # ------------------------------------------------------------------ resume
     def state_dict(self) -> dict[str, Any]:
         return {"iteration": self.iteration, "env_steps": self.env_steps, "wall_time": self.wall_time,
+                "teacher_env_steps": self.context.steps,
                 "rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
                 "policy": self.policy.state_dict(), "baseline": self.baseline.state_dict(),
                 "generator": self.generator.state_dict()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.iteration, self.env_steps, self.wall_time = state["iteration"], state["env_steps"], state["wall_time"]
+        self.context.steps = state.get("teacher_env_steps", 0)
         self.rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
         self.policy.load_state_dict(state["policy"])
@@ -221,6 +215,8 @@ def _save_iteration(store: RunStore, exp: Experiment, rows: list[dict[str, Any]]
     store.write_arrays("coverage", i, test_goals=cov.test_goals, success_rate=cov.success_rate)
     if exp.last_goals is not None and not first:
         store.write_arrays("goals", i, **exp.last_goals)
+    if exp.last_teacher and not first:
+        store.write_arrays("teacher", i, **exp.last_teacher)
     if first or i % exp.cfg.run.checkpoint_every == 0 or i == exp.cfg.run.outer_iterations:
         store.save_torch(store.dir / "checkpoints" / f"policy_iter_{i:04d}.pt", exp.policy_checkpoint())
     store.save_torch(store.state_path, exp.state_dict())

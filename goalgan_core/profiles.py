@@ -75,6 +75,26 @@ def profile_values(profile: str, env: str) -> dict[str, Any]:
     raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
 
 
+def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
+    """Values a method implies (its defining switch), and its settings under a profile.
+
+    The SAGG-RIAC and self-play disputed choices (BASELINES.md §2.7, §3.2) take the supplement's
+    value in the ``supplement`` profile and the authors' launchers' value in ``code``.
+    """
+    values: dict[str, Any] = {}
+    if method == "uniform-l2":
+        values["env.dist_reward_weight"] = 1.0
+    elif method == "goal-gan-true-label":
+        values["goals.label_source"] = "rollouts"
+    elif method == "sagg-riac":
+        values["sagg.n_goals"] = 200 if env == "point-nd" else 300
+        if profile == "code":
+            values.update({"sagg.gmax": 100 if env == "point-nd" else 500, "sagg.mode3_sigma": 0.1,
+                           "sagg.competence": "success", "sagg.interest": "rllab_compat",
+                           "sagg.mode_draw": "fixed_counts"})
+    return values
+
+
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base["trpo.batch_unit"] == "episodes"
@@ -103,6 +123,8 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
             "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 500),
             "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2,
             "run.checkpoint_every": 2,
+            "oracle.candidates": 40, "oracle.keep": 10, "oracle.max_rounds": 3,
+            "sagg.n_goals": 60, "sagg.gmax": 20, "sagg.zeta": 20, "selfplay.n_goals": 40,
         }
     raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
 
@@ -129,6 +151,7 @@ def build_config(
     if maze_file is not None and env != "maze":
         raise ConfigError(f"--maze-file is only for env 'maze' (got env {env!r}); use --env maze")
     values = profile_values(profile, env)
+    values.update(method_values(method, profile, env))
     values.update(scale_values(scale, env, values))
     values.update({"env.name": env, "run.method": method, "run.seed": seed,
                    "run.scale": scale, "run.profile": profile})

@@ -26,6 +26,8 @@ class Episodes(NamedTuple):
     goal_index: np.ndarray  # (E,) index into the goal array the episodes were drawn from
     success: np.ndarray  # (E,) bool: reached the goal (R = 1) before the horizon
     length: np.ndarray  # (E,) steps taken
+    start_achieved: np.ndarray  # (E, goal_dim) f(s_0), where the episode started
+    final_achieved: np.ndarray  # (E, goal_dim) f(s_T), where it ended
 
 
 class Batch(NamedTuple):
@@ -77,15 +79,28 @@ class FixedGoalOrder:
 
 def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[[int], np.ndarray],
             rng: np.random.Generator, *, budget: int, unit: str = "episodes", horizon: int | None = None,
-            n_slots: int = 128, record: bool = True, deterministic: bool = False) -> Batch | Episodes:
+            n_slots: int = 128, record: bool = True, deterministic: bool = False,
+            dist_reward_weight: float = 0.0, goal_horizons: np.ndarray | None = None,
+            stop: Callable[[np.ndarray], np.ndarray] | None = None,
+            goal_success: bool = True) -> Batch | Episodes:
     """Run complete episodes until ``budget`` episodes (or at least ``budget`` steps) are done.
 
     ``record=False`` returns only the ``Episodes`` (evaluation). In 'steps' mode a new episode
     starts while fewer than ``budget`` steps were taken, so the batch may exceed the budget by the
     unfinished parts of the last episodes (at most one per slot).
+
+    Options used by some baselines: ``dist_reward_weight`` w adds -w * ||f(s) - g|| to every
+    step's reward (Uniform Sampling with L2 loss); ``goal_horizons`` gives each goal its own
+    horizon (self-play: Bob gets what Alice left of the budget); ``stop(action)`` ends the
+    episodes whose action asks to stop, and only the first ``task.action_dim`` action components
+    reach the task (self-play: Alice's STOP action); ``goal_success=False`` never ends an episode
+    on reaching its goal (Alice has none).
     """
     horizon = horizon or task.horizon
     goals = np.asarray(goals, dtype=np.float64)
+    if goal_horizons is not None:
+        goal_horizons = np.asarray(goal_horizons, dtype=np.int64)
+        horizon = int(goal_horizons.max())
     if unit == "episodes":
         n_slots = max(1, min(n_slots, budget))
     else:
@@ -95,9 +110,11 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
     feasible = np.zeros(n_slots, dtype=bool)  # a slot's goal feasibility, fixed for its episode
     gid = np.zeros(n_slots, dtype=np.int64)
     t = np.zeros(n_slots, dtype=np.int64)
+    slot_horizon = np.full(n_slots, horizon, dtype=np.int64)
     active = np.zeros(n_slots, dtype=bool)
+    start_point = np.zeros((n_slots, task.goal_dim))
     started = steps = 0
-    ep_goal, ep_success, ep_length = [], [], []
+    ep_goal, ep_success, ep_length, ep_start, ep_final = [], [], [], [], []
     rec: dict[str, list] = {k: [] for k in ("inputs", "actions", "rewards", "dones", "active", "t", "achieved")}
 
     def start(slots: np.ndarray) -> None:
@@ -111,8 +128,11 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
         if len(slots) == 0:
             return
         gid[slots], goal[slots] = ids, goals[ids]
-        feasible[slots] = task.is_feasible(goals[ids])
+        feasible[slots] = task.is_feasible(goals[ids]) & goal_success
+        if goal_horizons is not None:
+            slot_horizon[slots] = goal_horizons[ids]
         state[slots] = task.reset_batch(len(slots), rng)
+        start_point[slots] = task.achieved_goal(state[slots])
         t[slots], active[slots] = 0, True
         started += len(slots)
 
@@ -120,16 +140,21 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
     while active.any():
         inputs = np.concatenate([task.observe(state), goal], axis=1)
         action = act(inputs, None if deterministic else rng)
-        state, alive = task.step_batch(state, action)
+        state, alive = task.step_batch(state, action if stop is None else action[:, :task.action_dim])
         achieved = task.achieved_goal(state)
         success = task.within_epsilon(achieved, goal) & feasible & active
         t[active] += 1
-        done = active & (success | ~alive | (t >= horizon))
+        done = active & (success | ~alive | (t >= slot_horizon))
+        if stop is not None:
+            done |= active & stop(action)
         steps += int(active.sum())
         if record:
+            reward = success.astype(np.float64)
+            if dist_reward_weight:
+                reward -= dist_reward_weight * np.linalg.norm(achieved - goal, axis=1) * active
             rec["inputs"].append(inputs)
             rec["actions"].append(action)
-            rec["rewards"].append(success.astype(np.float64))
+            rec["rewards"].append(reward)
             rec["dones"].append(done | ~active)
             rec["active"].append(active.copy())
             rec["t"].append(t - 1)
@@ -139,15 +164,25 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
             ep_goal.append(gid[ended].copy())
             ep_success.append(success[ended].copy())
             ep_length.append(t[ended].copy())
+            ep_start.append(start_point[ended].copy())
+            ep_final.append(achieved[ended].copy())
             active[ended] = False
             start(ended)
+    empty = np.zeros((0, task.goal_dim))
     episodes = Episodes(np.concatenate(ep_goal) if ep_goal else np.zeros(0, np.int64),
                         np.concatenate(ep_success) if ep_success else np.zeros(0, bool),
-                        np.concatenate(ep_length) if ep_length else np.zeros(0, np.int64))
+                        np.concatenate(ep_length) if ep_length else np.zeros(0, np.int64),
+                        np.concatenate(ep_start) if ep_start else empty,
+                        np.concatenate(ep_final) if ep_final else empty)
     if not record:
         return episodes
     arrays = {k: np.stack(v) for k, v in rec.items()}
     return Batch(episodes=episodes, **arrays)
+
+
+def pool_episodes(parts: list[Episodes]) -> Episodes:
+    """Concatenate the episodes of several batches (in order)."""
+    return Episodes(*(np.concatenate(field) for field in zip(*parts)))
 
 
 def success_counts(episodes: Episodes, n_goals: int) -> tuple[np.ndarray, np.ndarray]:

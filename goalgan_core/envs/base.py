@@ -64,3 +64,14 @@ class GoalTask(ABC):
     def sample_goal_box(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Goals uniform over the whole goal box (feasible or not)."""
         return rng.uniform(self.goal_low, self.goal_high, size=(n, self.goal_dim))
+
+    def sample_feasible(self, n: int, rng: np.random.Generator, max_tries: int = 1000) -> np.ndarray:
+        """Goals uniform over the feasible set, by rejection from the goal box (tasks with a
+        direct sampler override this)."""
+        out = np.zeros((0, self.goal_dim))
+        for _ in range(max_tries):
+            cand = self.sample_goal_box(max(n, 64), rng)
+            out = np.concatenate([out, cand[self.is_feasible(cand)]])
+            if len(out) >= n:
+                return out[:n]
+        raise RuntimeError(f"{self.name}: found fewer than {n} feasible goals in {max_tries} rounds")

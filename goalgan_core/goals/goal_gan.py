@@ -112,15 +112,33 @@ class GoalGAN:
         self.d_opt.load_state_dict(state["d_opt"])
 
 
+LABEL_RULES = ("goid", "all", "progress")
+
+
 class GoalGANGenerator(GoalGenerator):
     """Goal GAN curriculum: 2/3 goals from the GAN (plus noise, clipped to the box) and 1/3 from
-    the replay buffer; the GAN is retrained each iteration on the GOID labels."""
+    the replay buffer; the GAN is retrained each iteration on the goals' labels.
 
-    def __init__(self, low: np.ndarray, high: np.ndarray, cfg: GoalsConfig, replay_radius: float) -> None:
-        self.low, self.high, self.cfg = np.asarray(low), np.asarray(high), cfg
+    ``label_rule`` selects the variant (SPEC §4):
+
+    * ``goid`` (Goal GAN): y_g = GOID from the loop's labels; GOID goals enter the replay.
+    * ``all`` (GAN fit all): every attempted goal labelled 1 and put in the replay, so the GAN
+      fits everything tried and only the noise widens the set.
+    * ``progress`` (Goal GAN progress, BASELINES.md §4): the success probability of each goal is
+      estimated from ``progress_rollouts`` new rollouts before and after the policy update;
+      y_g = 1 when it changed by at least ``progress_threshold``. Those rollouts are teacher steps.
+    """
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, cfg: GoalsConfig, replay_radius: float,
+                 label_rule: str = "goid") -> None:
+        if label_rule not in LABEL_RULES:
+            raise ValueError(f"label_rule {label_rule!r} is unknown; choose one of {', '.join(LABEL_RULES)}")
+        self.low, self.high, self.cfg, self.label_rule = np.asarray(low), np.asarray(high), cfg, label_rule
         centre, half = (self.low + self.high) / 2, (self.high - self.low) / 2
         self.gan = GoalGAN(len(self.low), centre, half, cfg)
         self.replay = GoalReplay(len(self.low), replay_radius)
+        self._before: np.ndarray | None = None
+        self._snapshot: dict[str, np.ndarray] = {}
 
     def initialize(self, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
         """Fit the GAN to the states the initial policy visits, all labelled 1 (SPEC §1.7)."""
@@ -131,20 +149,39 @@ class GoalGANGenerator(GoalGenerator):
         new = self.gan.generate(self.cfg.n_new_goals, rng)
         new = np.clip(new + self.cfg.goal_noise * rng.standard_normal(new.shape), self.low, self.high)
         old = self.replay.sample(self.cfg.n_old_goals, rng)
-        return np.concatenate([new, old])
+        goals = np.concatenate([new, old])
+        if self.label_rule == "progress":
+            self._before = self.context.success_rates(goals, self.cfg.progress_rollouts, rng)
+        return goals
+
+    def labels(self, outcomes: GoalOutcomes, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """(goals the GAN trains on, their labels y_g) under this generator's label rule."""
+        if self.label_rule == "goid":
+            lab = outcomes.labelled
+            return outcomes.goals[lab], outcomes.goid[lab].astype(np.float64)
+        if self.label_rule == "all":
+            tried = outcomes.attempts > 0
+            return outcomes.goals[tried], np.ones(int(tried.sum()))
+        after = self.context.success_rates(outcomes.goals, self.cfg.progress_rollouts, rng)
+        y = progress_labels(self._before, after, self.cfg.progress_threshold)
+        self._snapshot = {"success_before": self._before, "success_after": after, "label": y}
+        return outcomes.goals, y.astype(np.float64)
 
     def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
         logs: dict[str, float] = {}
-        lab = outcomes.labelled
-        if lab.any():
-            d, g = self.gan.train(outcomes.goals[lab], outcomes.goid[lab].astype(np.float64),
-                                  self.cfg.gan_iterations, rng)
+        goals, y = self.labels(outcomes, rng)
+        if len(goals):
+            d, g = self.gan.train(goals, y, self.cfg.gan_iterations, rng)
             logs.update({"goals/d_loss": d, "goals/g_loss": g})
-        logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.goid])
+        logs["goals/frac_positive"] = float(y.mean()) if len(y) else float("nan")
+        logs["goals/replay_added"] = self.replay.add(goals[y > 0])
         if self.cfg.replay_on_policy and len(visited):
             pick = rng.choice(len(visited), size=min(self.cfg.replay_on_policy, len(visited)), replace=False)
             logs["goals/replay_added"] += self.replay.add(visited[np.sort(pick)])
         return logs
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        return self._snapshot
 
     @property
     def replay_size(self) -> int:
@@ -156,3 +193,8 @@ class GoalGANGenerator(GoalGenerator):
     def load_state_dict(self, state: dict) -> None:
         self.gan.load_state_dict(state["gan"])
         self.replay.load_state_dict(state["replay"])
+
+
+def progress_labels(before: np.ndarray, after: np.ndarray, threshold: float) -> np.ndarray:
+    """Learning-progress labels: 1 where |R̄_after - R̄_before| >= threshold."""
+    return np.abs(np.asarray(after) - np.asarray(before)) >= threshold - 1e-12
