@@ -112,6 +112,11 @@ def _study(args: argparse.Namespace) -> int:
         summary = summary_markdown(metrics, args.scale, args.profile)
         atomic_write_bytes(Path(args.figures) / "SUMMARY.md", summary.encode())
         print(summary)
+    from goalgan_core.reproduction import reproduction_markdown
+
+    report = Path(args.figures) / "REPRODUCTION.md"
+    atomic_write_bytes(report, reproduction_markdown(Path(args.results), args.scale).encode())
+    print(f"wrote {report}")
     for failure in failures:
         print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
     return 1 if failures else 0

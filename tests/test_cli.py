@@ -94,3 +94,18 @@ def test_console_script_entry_point_exits_nonzero_without_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "goalgan_core.cli", "run", "--env", "nope", "--out", "x"],
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("method", ["sagg-riac", "self-play", "oracle", "uniform-l2"])
+def test_baselines_run_on_the_point_maze_through_the_cli(method, capsys, tmp_path):
+    out = tmp_path / method
+    code = main(["run", "--env", "point-maze", "--method", method, "--scale", "smoke", "--out", str(out),
+                 "--no-progress"])
+    assert code == 0 and "4 outer iterations" in capsys.readouterr().out
+    assert '"method": "%s"' % method in (out / "config.json").read_text()
+
+
+def test_conflicting_method_settings_are_one_line_errors(capsys, tmp_path):
+    code, err = _run(capsys, "run", "--env", "point-maze", "--method", "sagg-riac", "--set", "sagg.competence=dist",
+                     "--out", str(tmp_path / "x"))
+    assert code == 2 and "sagg.competence='dist' is unknown" in err and "\n" not in err

@@ -31,3 +31,21 @@ def test_goal_snapshot_figure_from_a_real_run(tmp_path):
     names = {p.name for p in paths}
     assert {"coverage_point_maze.png", "goals_coverage_point_maze.png"} <= names
     assert (tmp_path / "figs" / "goals_coverage_point_maze.json").exists()
+
+
+def test_reproduction_report_from_real_runs(tmp_path):
+    from goalgan_core.reproduction import paper_curves, paper_targets, reproduction_markdown
+
+    targets = paper_targets()
+    assert {"N1", "N3", "N4", "N5", "A1", "F1", "S1"} <= set(targets["check"])
+    assert set(paper_curves()["method"]) >= {"goal-gan", "self-play", "sagg-riac", "oracle"}
+    specs = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "oracle-feasible", 0, 2)]
+    assert run_study(specs, "smoke", "code", tmp_path) == []
+    report = reproduction_markdown(tmp_path, "smoke", profiles=("code",))
+    cells = [line.split(" | ") for line in report.splitlines() if line.startswith("| N")]
+    rows = {(c[0][2:], c[2], c[3]): " | ".join(c) for c in cells}  # (check, method, N) -> line
+    final = load_study(specs, "smoke", "code", tmp_path).query("outer_iteration == 4")
+    uniform = final[final["method"] == "uniform"]["coverage"].iloc[0]
+    assert f"{uniform:.2f} [" in rows["N4", "uniform", "2"] and "at iter 4" in rows["N4", "uniform", "2"]
+    assert "no runs" in rows["N3", "gan-fit-all", "3"]
+    assert "not run: Ant tasks" in next(line for line in report.splitlines() if line.startswith("| A1 "))

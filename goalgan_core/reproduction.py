@@ -1,0 +1,112 @@
+"""The reproduction report: every row of the paper's acceptance table (SPEC §5.5) next to our
+measured value, per hyperparameter profile.
+
+The paper's numbers live in ``goalgan_core/data/paper_targets.csv`` (our own file: numbers only,
+each row naming the figure and iteration it was read from). Our values come from whatever runs
+the results tree holds for a scale; a row whose runs do not exist says so instead of a number.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from goalgan_core.stats import bootstrap_ci
+
+POINT_MASS_ENVS = ("point-maze", "multi-path-maze", "point-nd")
+
+
+def paper_targets() -> pd.DataFrame:
+    """The acceptance table as a DataFrame (one row per check and dimension)."""
+    with resources.files("goalgan_core").joinpath("data/paper_targets.csv").open() as handle:
+        return pd.read_csv(handle, dtype={"iteration": str, "target": str, "dim": "Int64"})
+
+
+def paper_curves() -> pd.DataFrame:
+    """The paper's mean learning curves (Ant tasks), digitised: env, panel, method, iteration, coverage."""
+    with resources.files("goalgan_core").joinpath("data/paper_curves.csv").open() as handle:
+        return pd.read_csv(handle)
+
+
+def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
+    """Metrics of every finished run stored under ``<results>/<scale>/<profile>/`` (the study's
+    layout, see ``study.run_dir``) with task, env, dim, method and seed columns."""
+    from goalgan_core.results import RunStore
+
+    frames = []
+    root = Path(results) / scale / profile
+    for metrics_path in sorted(root.glob("*/*/seed_*/metrics.parquet")):
+        run = metrics_path.parent
+        task, method, seed = run.parent.parent.name, run.parent.name, int(run.name.split("_")[1])
+        env, dim = task, 2
+        if task.startswith("point-nd-"):
+            env, dim = "point-nd", int(task.rsplit("-", 1)[1])
+        store = RunStore(run)
+        frame = store.read_metrics()
+        if frame["outer_iteration"].max() < store.read_config().run.outer_iterations:
+            continue  # still running or interrupted: not a result yet
+        frames.append(frame.assign(task=task, env=env, dim=dim, method=method, seed=seed))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
+    """Our value for one target row: text for the table and the mean (None if not measurable)."""
+    if metrics.empty:
+        return "no runs", None
+    sub = metrics[(metrics["env"] == row["env"]) & (metrics["method"] == row["method"])]
+    if pd.notna(row["dim"]):
+        sub = sub[sub["dim"] == int(row["dim"])]
+    if sub.empty:
+        return "no runs", None
+    if row["check"] == "M1":  # every seed reaches coverage 1.0 at some iteration
+        best = sub.groupby("seed")["coverage"].max()
+        return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)}", float(best.min())
+    wanted = int(row["iteration"])
+    finals = []
+    for _, run in sub.groupby("seed"):
+        run = run[run["outer_iteration"] <= wanted]
+        finals.append((int(run["outer_iteration"].max()), float(run.loc[run["outer_iteration"].idxmax(), "coverage"])))
+    at = min(i for i, _ in finals)
+    values = np.array([c for _, c in finals])
+    mean, lo, hi = bootstrap_ci(values[:, None])
+    where = "" if at == wanted else f" at iter {at}"
+    return f"{mean[0]:.2f} [{lo[0]:.2f}, {hi[0]:.2f}] ({len(values)} seeds{where})", float(mean[0])
+
+
+def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> str:
+    """The report: one line per target, our value per profile, and whether it is within tolerance."""
+    targets = paper_targets()
+    runs = {p: scan_runs(results, scale, p) for p in profiles}
+    head = " | ".join(f"ours, {p} profile | ok?" for p in profiles)
+    lines = [f"# Reproduction report ({scale} scale)", "",
+             "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
+             "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
+             "bootstrap CI, 2000 resamples] at the paper's iteration, or at the last iteration the runs reached "
+             "(marked). 'ok?' = within the tolerance of the target; a shorter budget than the paper's is the "
+             "usual reason for 'no'.", "",
+             f"| check | env | method | N | iteration | paper | tol | {head} |",
+             "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- |" * len(profiles)]
+    for _, row in targets.iterrows():
+        cells = []
+        simple = row["env"] in POINT_MASS_ENVS and row["check"] != "M1" and "|" not in str(row["iteration"])
+        for p in profiles:
+            if row["env"] not in POINT_MASS_ENVS:
+                cells += ["not run: Ant tasks not built yet (issue 3)", "-"]
+                continue
+            text, mean = _measure(runs[p], row)
+            ok = "-"
+            if mean is not None and simple and pd.notna(row["tolerance"]):
+                ok = "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
+            elif mean is not None and row["check"] == "M1":
+                ok = "yes" if mean >= 1.0 else "no"
+            cells += [text, ok]
+        dim = "" if pd.isna(row["dim"]) else str(int(row["dim"]))
+        target = row["target"] if isinstance(row["target"], str) else ""
+        tol = "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"
+        lines.append(f"| {row['check']} | {row['env']} | {row['method']} | {dim} | {row['iteration'] if isinstance(row['iteration'], str) else ''} | "
+                     f"{target or row['what']} | {tol} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
