@@ -6,7 +6,7 @@ SEEDS ?= 0 1 2
 JOBS ?= 2
 RESULTS ?= results
 
-.PHONY: venv test figures bench clean-venv
+.PHONY: venv test figures study bench clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -18,6 +18,9 @@ test: venv
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
 
 figures: venv
+	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
+
+study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
 
 bench: venv

@@ -43,6 +43,12 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--jobs", type=int, default=2, help="runs in parallel (one core each)")
     study.add_argument("--results", default="results", help="results tree (reused and resumed)")
     study.add_argument("--figures", default="paper_figures", help="where the figures go")
+    figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
+    figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
+    figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")
+    figs.add_argument("--jobs", type=int, default=2, help="runs computed in parallel when missing")
+    figs.add_argument("--results", default="results", help="results tree (reused and resumed)")
+    figs.add_argument("--figures", default="paper_figures", help="where figures, executed notebooks and reports go")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
     return parser
@@ -65,6 +71,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "study":
             return _study(args)
+        if args.command == "figures":
+            return _figures(args)
         if args.command == "show":
             return _show(args)
         build_parser().print_help()
@@ -119,6 +127,18 @@ def _study(args: argparse.Namespace) -> int:
     print(f"wrote {report}")
     for failure in failures:
         print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
+    return 1 if failures else 0
+
+
+def _figures(args: argparse.Namespace) -> int:
+    from goalgan_core.figures import run_figures
+
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs {args.jobs} must be >= 1")
+    only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only else None
+    failures = run_figures(args.scale, only, args.jobs, args.results, args.figures)
+    for failure in failures:
+        print(f"goalgan: error: figure failed: {failure}", file=sys.stderr)
     return 1 if failures else 0
 
 

@@ -12,6 +12,7 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from typing import Sequence  # noqa: E402
 
 from goalgan_core.stats import bootstrap_ci  # noqa: E402
 
@@ -124,3 +125,80 @@ def plot_coverage_map(test_goals: np.ndarray, success: np.ndarray, cell: float, 
     if title:
         ax.set_title(title, fontsize=9)
     return ax
+
+
+def plot_reference_curve(ax, curves: pd.DataFrame, method: str, x: str = "outer_iteration",
+                         label: str = "paper") -> None:
+    """The paper's mean curve of a method (rows of ``reproduction.paper_curves()`` for one panel,
+    or any table with method, ``x`` and coverage columns) as a thin dashed line in its colour."""
+    ref = curves[curves["method"] == method].sort_values(x)
+    if not ref.empty:
+        ax.plot(ref[x], ref["coverage"], linestyle="--", linewidth=1.0, color=METHOD_COLOURS.get(method),
+                label=f"{METHOD_LABELS.get(method, method)} ({label})")
+
+
+def plot_regions(lo: np.ndarray, hi: np.ndarray, interest: np.ndarray, maze=None, ax=None, title: str | None = None):
+    """SAGG-RIAC regions as rectangles coloured by interest (viridis, shared 0..max scale)."""
+    ax = ax or plt.subplots(figsize=(4, 4))[1]
+    vmax = float(np.max(interest)) if len(interest) and np.max(interest) > 0 else 1.0
+    cmap = plt.get_cmap("viridis")
+    for a, b, value in zip(lo, hi, interest):
+        ax.add_patch(plt.Rectangle(a[:2], *(b[:2] - a[:2]), facecolor=cmap(float(value) / vmax),
+                                   edgecolor="k", linewidth=0.2))
+    if maze is not None:
+        half = maze.cell_size / 2
+        for centre in maze.wall_cell_centres():
+            ax.add_patch(plt.Rectangle(centre - half, maze.cell_size, maze.cell_size, fill=False,
+                                       edgecolor="0.9", hatch="///", linewidth=0.6))
+    ax.set_xlim(lo[:, 0].min(), hi[:, 0].max())
+    ax.set_ylim(lo[:, 1].min(), hi[:, 1].max())
+    ax.set_aspect("equal")
+    ax.figure.colorbar(plt.cm.ScalarMappable(norm=plt.Normalize(0, vmax), cmap=cmap), ax=ax, shrink=0.7,
+                       label="interest")
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def unavailable_panel(ax, text: str) -> None:
+    """A panel that says what is missing instead of showing anything made up."""
+    import textwrap
+
+    wrapped = "\n".join(textwrap.fill(part, width) if part else "" for part in text.split("\n")
+                        for width in [30])
+    ax.text(0.5, 0.5, wrapped, ha="center", va="center", fontsize=8, transform=ax.transAxes)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_linestyle(":")
+
+
+def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: bool = False):
+    """Training goals (top row: green high reward, blue GOID, red low reward) and coverage maps
+    (bottom row) of one maze run (a ``results.RunStore``) at the given iterations. ``gan_only``
+    keeps the generator's samples (the first ``goals.n_new_goals`` of each list), not the replay's."""
+    from goalgan_core.envs.registry import load_maze
+
+    cfg = store.read_config()
+    maze = load_maze(cfg.env)
+    cell = maze.cell_size / cfg.eval.cell_resolution
+    fig, axes = plt.subplots(2, len(iterations), figsize=(3.3 * len(iterations), 6.6), squeeze=False)
+    for col, it in enumerate(iterations):
+        g = store.read_arrays("goals", it)
+        keep = slice(0, cfg.goals.n_new_goals) if gan_only else slice(None)
+        cats = goal_categories(g["mean_return"][keep], g["labelled"][keep], g["goid"][keep], cfg.goals.r_max)
+        which = "GAN samples" if gan_only else "training goals"
+        plot_goals(g["goals"][keep], cats, maze, ax=axes[0, col], title=f"Iteration {it}: {which}")
+        c = store.read_arrays("coverage", it)
+        plot_coverage_map(c["test_goals"], c["success_rate"], cell, maze, ax=axes[1, col],
+                          title=f"Iteration {it}: coverage = {c['success_rate'].mean():.2f}")
+    axes[0, 0].legend(loc="upper left", fontsize=6, markerscale=1.5)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def snapshot_iterations(last: int, wanted: Sequence[int] = ()) -> list[int]:
+    """Three iterations to show for a run of ``last`` iterations: early, middle, last (or the
+    wanted ones that exist)."""
+    chosen = [i for i in wanted if 1 <= i <= last]
+    return chosen or sorted({max(1, last // 12), max(1, last // 3), last})

@@ -146,8 +146,7 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     the point-mass analogue of the paper's Ant Maze Figs. 3 and 4."""
     import matplotlib.pyplot as plt
 
-    from goalgan_core.envs.registry import load_maze
-    from goalgan_core.plotting import goal_categories, plot_coverage_map, plot_goals
+    from goalgan_core.plotting import goal_snapshot_grid, snapshot_iterations
 
     runs = metrics[(metrics["env"] == env) & (metrics["method"] == "goal-gan")]
     seed = int(runs["seed"].min())
@@ -158,20 +157,8 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     store = RunStore(run_dir(results, scale, profile, spec))
     if not (store.dir / "config.json").exists():
         return None
-    cfg = store.read_config()
-    maze = load_maze(cfg.env)
-    cell = maze.cell_size / cfg.eval.cell_resolution
-    iterations = sorted({max(1, last // 12), max(2, last // 3), last})
-    fig, axes = plt.subplots(2, len(iterations), figsize=(3.3 * len(iterations), 6.6))
-    for col, it in enumerate(iterations):
-        g = store.read_arrays("goals", it)
-        cats = goal_categories(g["mean_return"], g["labelled"], g["goid"], cfg.goals.r_max)
-        plot_goals(g["goals"], cats, maze, ax=axes[0, col], title=f"Iteration {it}: training goals")
-        c = store.read_arrays("coverage", it)
-        plot_coverage_map(c["test_goals"], c["success_rate"], cell, maze, ax=axes[1, col],
-                          title=f"Iteration {it}: coverage = {c['success_rate'].mean():.2f}")
-    axes[0, 0].legend(loc="upper left", fontsize=6, markerscale=1.5)
-    fig.suptitle(f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)", fontsize=10)
+    iterations = snapshot_iterations(last)
+    fig = goal_snapshot_grid(store, iterations, f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)")
     path = figures / f"goals_coverage_{env.replace('-', '_')}.png"
     sidecar = {"figure": "training goals (green high reward, blue GOID, red low reward, grey < 2 attempts) "
                "and per-goal success (jet 0-1, 3 rollouts each)", "scale": scale, "profile": profile,

@@ -1,0 +1,141 @@
+"""The study's figures: one parameterized notebook per paper figure (``notebooks/``), executed
+headlessly by papermill (``goalgan figures``) or opened in JupyterLab.
+
+Notebooks hold plotting and narrative only. They get their runs from ``runs()`` (computed when
+missing, otherwise read from the results tree, so a second execution only re-plots) and save with
+``save()`` (PNG + PDF + a JSON sidecar naming runs, seeds, scale, profile, statistic and git
+revision). ``run_figures`` executes them, keeps each executed notebook beside its figure, and
+writes ``REPRODUCTION.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+import pandas as pd
+
+from goalgan_core.errors import ConfigError, GoalGANError
+from goalgan_core.results import atomic_write_bytes, git_revision
+from goalgan_core.study import RunSpec, load_study, run_dir, run_study
+
+FIGURES: dict[str, str] = {
+    "fig01_environments": "paper Fig. 1: the tasks",
+    "fig02_ant_learning_curves": "paper Fig. 2: coverage curves, Free Ant and Ant Maze, baselines and ablations",
+    "fig03_antmaze_goals": "paper Figs. 3-4: Ant Maze training goals and coverage maps at three iterations",
+    "fig05_multipath_goals": "paper Fig. 5 and supplement Fig. 11: multi-path maze goals (with and without replay)",
+    "fig06_ndim_coverage": "paper Fig. 6: N-dim point mass, coverage vs dimension",
+    "supp08_variants": "supplement Fig. 8: Goal GAN vs true label vs learning progress",
+    "supp09_freeant_goals": "supplement Figs. 9-10: Free Ant goals and coverage maps",
+    "supp12_multipath_curves": "supplement Fig. 12: multi-path maze learning curves",
+    "supp13_sagg_riac": "supplement Figs. 13-14: SAGG-RIAC goals and regions",
+}
+"""Notebook name -> the paper figure it regenerates."""
+
+SCALES = ("smoke", "quick", "paper")
+DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
+"""Seeds a figure uses when its ``seeds`` parameter is None."""
+
+ANT_MISSING = "Ant tasks are not built yet (goalgan issue 3): no Ant runs exist, nothing is drawn for them"
+
+
+def repo_root() -> Path:
+    return Path(__file__).resolve().parent.parent
+
+
+def default_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
+    if scale not in SCALES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    return list(seeds) if seeds is not None else list(DEFAULT_SEEDS[scale])
+
+
+def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | Path, jobs: int = 1,
+         log=print) -> pd.DataFrame:
+    """Metrics of the runs a figure needs: finished runs are read, missing ones computed (and
+    interrupted ones resumed) ``jobs`` at a time. A failed run raises, naming it."""
+    failures = run_study(specs, scale, profile, Path(results_dir), jobs=jobs, log=log)
+    if failures:
+        raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
+    return load_study(specs, scale, profile, Path(results_dir))
+
+
+def run_path(spec: RunSpec, scale: str, profile: str, results_dir: str | Path) -> Path:
+    return run_dir(Path(results_dir), scale, profile, spec)
+
+
+def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
+    """Write ``name``.png, .pdf and .json (sidecar plus git revision) into ``figure_dir``."""
+    figure_dir = Path(figure_dir)
+    figure_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = figure_dir / f"{name}.{ext}"
+        tmp = path.with_name(f".{path.name}.tmp.{ext}")
+        fig.savefig(tmp, dpi=130, bbox_inches="tight")
+        os.replace(tmp, path)
+        paths.append(path)
+    meta = {"figure": name, "git_revision": git_revision(), **sidecar}
+    atomic_write_bytes(figure_dir / f"{name}.json", json.dumps(meta, indent=2, sort_keys=True, default=str).encode())
+    return paths + [figure_dir / f"{name}.json"]
+
+
+def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | Path, what: str,
+            statistic: str | None = None, **extra) -> dict:
+    """The JSON sidecar of a figure drawn from ``metrics`` (a ``runs()`` table)."""
+    from goalgan_core.plotting import CI_METHOD
+
+    info = {"what": what, "scale": scale, "profile": profile, "statistic": statistic or CI_METHOD, **extra}
+    if not metrics.empty:
+        table = metrics[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
+        info["seeds"] = sorted(int(s) for s in metrics["seed"].unique())
+        root = _display_path(Path(results_dir))
+        info["runs"] = [str(root / scale / profile / r.task / r.method / f"seed_{r.seed}") for r in table.itertuples()]
+        info["outer_iterations"] = int(metrics["outer_iteration"].max())
+    return info
+
+
+def _display_path(path: Path) -> Path:
+    """A path relative to the checkout when it lies inside it (sidecars stay machine-independent)."""
+    try:
+        return path.resolve().relative_to(repo_root())
+    except ValueError:
+        return path
+
+
+def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs: int = 2,
+                results_dir: str | Path = "results", figure_dir: str | Path = "paper_figures",
+                notebook_dir: str | Path | None = None, log=print) -> list[str]:
+    """Execute the figure notebooks with papermill; returns the failures (name: error)."""
+    import papermill
+
+    names = list(FIGURES) if not only else list(only)
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ConfigError(f"--only {unknown[0]!r} is not a figure; choose from {', '.join(FIGURES)}")
+    default_seeds(scale)
+    notebook_dir = Path(notebook_dir) if notebook_dir else repo_root() / "notebooks"
+    results_dir, figure_dir = Path(results_dir).resolve(), Path(figure_dir).resolve()
+    figure_dir.mkdir(parents=True, exist_ok=True)
+    failures = []
+    for name in names:
+        source = notebook_dir / f"{name}.ipynb"
+        if not source.exists():
+            raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
+        start = time.perf_counter()
+        try:
+            papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
+                                       parameters={"scale": scale, "results_dir": str(results_dir),
+                                                   "figure_dir": str(figure_dir), "jobs": jobs},
+                                       kernel_name="python3", progress_bar=False)
+            log(f"{name}: done in {time.perf_counter() - start:.0f} s")
+        except Exception as err:  # report every failing notebook at the end
+            failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
+            log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
+    from goalgan_core.reproduction import reproduction_markdown
+
+    atomic_write_bytes(figure_dir / "REPRODUCTION.md", reproduction_markdown(results_dir, scale).encode())
+    log(f"wrote {figure_dir / 'REPRODUCTION.md'}")
+    return failures

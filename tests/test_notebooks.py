@@ -1,0 +1,69 @@
+"""The figure notebooks: committed clean, parameterised, and executable headlessly at smoke scale
+(through ``goalgan figures`` and, as a person opening them would, with no injected parameters)."""
+
+import json
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from goalgan_core.cli import main
+from goalgan_core.figures import FIGURES, repo_root
+
+NOTEBOOKS = repo_root() / "notebooks"
+EXTRA_FIGURES = {"fig05_multipath_goals": ["supp11_multipath_gan_samples"]}
+
+
+def test_every_figure_has_a_clean_parameterised_notebook():
+    assert sorted(p.stem for p in NOTEBOOKS.glob("*.ipynb")) == sorted(FIGURES)
+    for name in FIGURES:
+        nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
+        code = [c for c in nb.cells if c.cell_type == "code"]
+        assert all(not c.outputs and c.execution_count is None for c in code), f"{name} has outputs"
+        params = [c for c in code if "parameters" in c.metadata.get("tags", [])]
+        assert len(params) == 1, f"{name} needs one cell tagged 'parameters'"
+        for key in ("scale", "seeds", "results_dir", "figure_dir"):
+            assert f"{key} =" in params[0].source, f"{name}: parameter {key} missing"
+
+
+@pytest.fixture(scope="module")
+def smoke_figures(tmp_path_factory):
+    root = tmp_path_factory.mktemp("figs")
+    code = main(["figures", "--scale", "smoke", "--results", str(root / "results"), "--figures", str(root / "out"),
+                 "--jobs", "2"])
+    return code, root
+
+
+def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures):
+    code, root = smoke_figures
+    assert code == 0
+    out = root / "out"
+    for name in FIGURES:
+        for fig in [name] + EXTRA_FIGURES.get(name, []):
+            for ext in ("png", "pdf", "json"):
+                assert (out / f"{fig}.{ext}").stat().st_size > 0, f"{fig}.{ext} missing"
+            meta = json.loads((out / f"{fig}.json").read_text())
+            assert meta["figure"] == fig and meta["git_revision"]
+        assert (out / f"{name}.ipynb").exists()  # the executed notebook, kept beside its figure
+    ndim = json.loads((out / "fig06_ndim_coverage.json").read_text())
+    assert ndim["scale"] == "smoke" and ndim["seeds"] == [0] and len(ndim["runs"]) == 20
+    assert "| N1 | point-nd | goal-gan | 2 |" in (out / "REPRODUCTION.md").read_text()
+
+
+def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
+    import papermill
+
+    _, root = smoke_figures
+    monkeypatch.setenv("GOALGAN_SCALE", "smoke")
+    monkeypatch.setenv("GOALGAN_RESULTS", str(root / "results"))  # the runs exist: this only re-plots
+    monkeypatch.setenv("GOALGAN_FIGURES", str(tmp_path))
+    for name in FIGURES:
+        papermill.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(tmp_path / f"{name}.run.ipynb"),
+                                   cwd=str(NOTEBOOKS), kernel_name="python3", progress_bar=False)
+        assert (tmp_path / f"{name}.png").exists()
+
+
+def test_unknown_figure_name_is_a_one_line_error(capsys, tmp_path):
+    code = main(["figures", "--only", "fig99", "--results", str(tmp_path / "r"), "--figures", str(tmp_path / "f")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "'fig99' is not a figure" in err and "\n" not in err
