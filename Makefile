@@ -21,7 +21,7 @@ figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
 
 study: venv
-	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
+	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures
 
 bench: venv
 	EXTRAS=bench bash scripts/setup_venv.sh

@@ -33,7 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="run directory to create (or to continue with --resume)")
     run.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    study = sub.add_parser("study", help="run the point-mass study (envs x methods x seeds) and draw its figures")
+    study = sub.add_parser("study", help="run a point-mass grid (envs x methods x seeds) and draw quick-look figures "
+                                         "(the paper's figures: goalgan figures)")
     study.add_argument("--scale", default="quick", choices=SCALES)
     study.add_argument("--profile", default="supplement", choices=PROFILES)
     study.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -42,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="N-dim point-mass dimensions")
     study.add_argument("--jobs", type=int, default=2, help="runs in parallel (one core each)")
     study.add_argument("--results", default="results", help="results tree (reused and resumed)")
-    study.add_argument("--figures", default="paper_figures", help="where the figures go")
+    study.add_argument("--figures", default="study_figures", help="where its quick-look figures go")
     figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
     figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
     figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")

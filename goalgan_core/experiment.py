@@ -133,8 +133,8 @@ class Experiment:
 
     def _row(self, coverage: Coverage) -> dict[str, Any]:
         return {"outer_iteration": self.iteration, "coverage": coverage.coverage, "env_steps": self.env_steps,
-                "teacher_env_steps": self.context.steps, "wall_time_s": self.wall_time, "replay_size": self.generator.replay_size,
-                "eval_env_steps": coverage.env_steps}
+                "teacher_env_steps": self.context.steps, "wall_time_s": self.wall_time,
+                "replay_size": self.generator.replay_size, "eval_env_steps": coverage.env_steps}
 
     def start(self) -> dict[str, Any]:
         """Initialise the generator and measure iteration 0."""

@@ -134,8 +134,21 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         except Exception as err:  # report every failing notebook at the end
             failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
             log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
-    from goalgan_core.reproduction import reproduction_markdown
+    write_reports(results_dir, scale, figure_dir, log)
+    return failures
+
+
+def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print) -> None:
+    """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
+    of every finished run at this scale, per profile)."""
+    from goalgan_core.reproduction import reproduction_markdown, scan_runs
+    from goalgan_core.study import summary_markdown
 
     atomic_write_bytes(figure_dir / "REPRODUCTION.md", reproduction_markdown(results_dir, scale).encode())
-    log(f"wrote {figure_dir / 'REPRODUCTION.md'}")
-    return failures
+    parts = []
+    for profile in ("code", "supplement"):
+        metrics = scan_runs(results_dir, scale, profile)
+        if not metrics.empty:
+            parts.append(summary_markdown(metrics, scale, profile))
+    atomic_write_bytes(figure_dir / "SUMMARY.md", "\n".join(parts or ["# No finished runs\n"]).encode())
+    log(f"wrote {figure_dir / 'REPRODUCTION.md'} and {figure_dir / 'SUMMARY.md'}")

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from goalgan_core.cli import main
+from goalgan_core.config import METHODS
 
 
 def _run(capsys, *argv):
@@ -96,8 +97,8 @@ def test_console_script_entry_point_exits_nonzero_without_traceback(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("method", ["sagg-riac", "self-play", "oracle", "uniform-l2"])
-def test_baselines_run_on_the_point_maze_through_the_cli(method, capsys, tmp_path):
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_runs_on_the_point_maze_through_the_cli(method, capsys, tmp_path):
     out = tmp_path / method
     code = main(["run", "--env", "point-maze", "--method", method, "--scale", "smoke", "--out", str(out),
                  "--no-progress"])

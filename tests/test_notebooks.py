@@ -48,6 +48,7 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
     ndim = json.loads((out / "fig06_ndim_coverage.json").read_text())
     assert ndim["scale"] == "smoke" and ndim["seeds"] == [0] and len(ndim["runs"]) == 20
     assert "| N1 | point-nd | goal-gan | 2 |" in (out / "REPRODUCTION.md").read_text()
+    assert "code profile" in (out / "SUMMARY.md").read_text()
 
 
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
