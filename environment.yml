@@ -1,5 +1,5 @@
 # conda users: conda env create -f environment.yml && conda activate goalgan && pip install -e . --no-deps
-# The pip list below must match pyproject.toml (dependencies + the notebooks and dev extras);
+# The pip list below must match pyproject.toml (dependencies + the notebooks, dev and cluster extras);
 # tests/test_packaging.py checks that they agree.
 name: goalgan
 channels:
@@ -22,3 +22,4 @@ dependencies:
       - ipykernel>=6
       - nbformat>=5
       - pytest>=7
+      - ray>=2.9

@@ -4,7 +4,9 @@ run's metrics. Any user error prints one line ``goalgan: error: ...`` and exits 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from typing import Sequence
 
 from goalgan_core.config import ENVS, METHODS, PROFILES, SCALES
@@ -44,6 +46,19 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--jobs", type=int, default=2, help="runs in parallel (one core each)")
     study.add_argument("--results", default="results", help="results tree (reused and resumed)")
     study.add_argument("--figures", default="study_figures", help="where its quick-look figures go")
+    sweep = sub.add_parser("sweep", help="run a grid of (env, method, seed) runs in parallel, locally or on Ray")
+    sweep.add_argument("--envs", nargs="+", required=True, help="envs, e.g. point-maze point-nd")
+    sweep.add_argument("--methods", nargs="+", default=["goal-gan"], help="goal generators")
+    sweep.add_argument("--seeds", default="0", help="seeds: 0-9, 0,3,7 or 4")
+    sweep.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="point-nd dimensions")
+    sweep.add_argument("--scale", default="quick", choices=SCALES)
+    sweep.add_argument("--profile", default="supplement", choices=PROFILES)
+    sweep.add_argument("--out", required=True, help="results tree (finished runs skipped, interrupted ones resumed)")
+    sweep.add_argument("--executor", default="local", choices=("local", "ray"))
+    sweep.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time (default: the cores)")
+    sweep.add_argument("--ray-address", default=None, help="an existing Ray cluster ('auto' or host:port)")
+    sweep.add_argument("--dry-run", action="store_true", help="print the runs and their projected cost, run nothing")
+    sweep.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
     figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
     figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")
@@ -74,6 +89,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _study(args)
         if args.command == "figures":
             return _figures(args)
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command == "show":
             return _show(args)
         build_parser().print_help()
@@ -129,6 +146,29 @@ def _study(args: argparse.Namespace) -> int:
     for failure in failures:
         print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
     return 1 if failures else 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from goalgan_core import sweep
+
+    specs = sweep.expand_grid(args.envs, args.methods, sweep.parse_seeds(args.seeds), args.dims)
+    if args.dry_run:
+        table, total = sweep.dry_run(specs, args.scale, args.profile, args.out)
+        sweep.print_table(table)
+        print(f"{len(specs)} runs, {int((table['state'] == 'done').sum())} done; projected {total / 3600:.2f} h of "
+              f"one core, about {total / 3600 / max(1, args.jobs):.2f} h with {args.jobs} jobs")
+        return 0
+    print(f"sweep: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.executor} executor, "
+          f"{args.jobs} at a time -> {args.out}")
+    start = time.perf_counter()
+    report = sweep.run_sweep(specs, args.scale, args.profile, args.out, args.executor, args.jobs, args.ray_address,
+                             progress=not args.no_progress)
+    print(f"\nbudget ({time.perf_counter() - start:.0f} s wall for this sweep):")
+    sweep.print_table(sweep.budget_table(specs, args.scale, args.profile, args.out))
+    print(f"{len(report.done)} run, {len(report.skipped)} already complete, {len(report.failed)} failed")
+    for spec, error in report.failed:
+        print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)
+    return 1 if report.failed else 0
 
 
 def _figures(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
@@ -147,14 +147,15 @@ class Experiment:
 
     # ------------------------------------------------------------------ resume
     def state_dict(self) -> dict[str, Any]:
-        return {"iteration": self.iteration, "env_steps": self.env_steps, "wall_time": self.wall_time,
-                "teacher_env_steps": self.context.steps,
+        # no wall time here: state.pt depends only on config and seed (timing.parquet has it)
+        return {"iteration": self.iteration, "env_steps": self.env_steps, "teacher_env_steps": self.context.steps,
                 "rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
                 "policy": self.policy.state_dict(), "baseline": self.baseline.state_dict(),
                 "generator": self.generator.state_dict()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.iteration, self.env_steps, self.wall_time = state["iteration"], state["env_steps"], state["wall_time"]
+        self.iteration, self.env_steps = state["iteration"], state["env_steps"]
+        self.wall_time = state.get("wall_time", 0.0)  # states written before timing.parquet existed
         self.context.steps = state.get("teacher_env_steps", 0)
         self.rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
@@ -170,11 +171,13 @@ class Experiment:
 
 
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
-                   progress: bool = False, stop_after: int | None = None) -> pd.DataFrame:
+                   progress: bool = False, stop_after: int | None = None,
+                   on_iteration: Callable[[dict[str, Any]], None] | None = None) -> pd.DataFrame:
     """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
 
     ``stop_after`` ends the process after that many outer iterations in total, as an
-    interruption would (used to test resuming). Returns the metrics table.
+    interruption would (used to test resuming). ``on_iteration(row)`` is called after each
+    stored iteration (sweeps use it for heartbeats and progress). Returns the metrics table.
     """
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
@@ -185,6 +188,8 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     if resuming:
         exp.load_state_dict(store.load_state())
         rows = [r for r in store.read_metrics().to_dict("records") if r["outer_iteration"] <= exp.iteration]
+        if rows and "wall_time_s" in rows[-1] and pd.notna(rows[-1]["wall_time_s"]):
+            exp.wall_time = float(rows[-1]["wall_time_s"])
     else:
         rows.append(exp.start())
         if store is not None:
@@ -201,6 +206,8 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
         rows.append(exp.step())
         if store is not None:
             _save_iteration(store, exp, rows)
+        if on_iteration is not None:
+            on_iteration(rows[-1])
         if bar is not None:
             bar.update(1)
             bar.set_postfix(coverage=f"{rows[-1]['coverage']:.3f}")
@@ -219,5 +226,7 @@ def _save_iteration(store: RunStore, exp: Experiment, rows: list[dict[str, Any]]
         store.write_arrays("teacher", i, **exp.last_teacher)
     if first or i % exp.cfg.run.checkpoint_every == 0 or i == exp.cfg.run.outer_iterations:
         store.save_torch(store.dir / "checkpoints" / f"policy_iter_{i:04d}.pt", exp.policy_checkpoint())
-    store.save_torch(store.state_path, exp.state_dict())
+    # metrics before state: a crash in between leaves a metrics row past the state, which the
+    # resume drops and recomputes (the other order would lose the row)
     store.write_metrics(rows)
+    store.save_torch(store.state_path, exp.state_dict())

@@ -4,14 +4,18 @@ Layout of a run directory::
 
     config.json          fully resolved config + package versions + git revision
     metrics.parquet      one row per outer iteration (0 = before training)
+    timing.parquet       wall-clock columns of those rows (kept apart so that the same config and
+                         seed give byte-identical results files on any machine or executor)
     goals/iter_0001.npz  goals trained on at iteration i, attempts, R̄, labels
     coverage/iter_0000.npz  test goals and per-goal success (the coverage map)
     checkpoints/policy_iter_0010.pt  policy weights every run.checkpoint_every iterations
     state.pt             everything needed to resume after the last finished iteration
 
 Every file is written to a temporary name and renamed into place, so an interrupted run never
-leaves a half-written file. ``state.pt`` is written before the metrics row that announces the
-iteration; on resume, metrics rows beyond the state's iteration are dropped. This module does
+leaves a half-written file. ``state.pt`` is written after the metrics row of its iteration; on
+resume, metrics rows beyond the state's iteration (a crash between the two) are dropped and
+recomputed. Array files are
+zip archives with fixed member dates, so they too depend only on their contents. This module does
 not need torch except to save and load checkpoints.
 """
 
@@ -22,6 +26,7 @@ import os
 import platform
 import subprocess
 import tempfile
+import zipfile
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -31,6 +36,13 @@ import pandas as pd
 
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.errors import ConfigError, ResultsError
+
+BOOKKEEPING_FILES = ("run.log", "error.txt", "budget.json")
+"""Files a sweep keeps in a run directory next to the results (the run's log, the traceback of a
+failed attempt, CPU and wall time); they may exist before the run does."""
+
+TIMING_COLUMNS = ("wall_time_s",)
+"""Metrics columns that measure the machine, not the run: stored in timing.parquet."""
 
 PACKAGES = ("goalgan", "numpy", "torch", "gymnasium", "mujoco", "pandas", "pyarrow", "matplotlib", "seaborn")
 
@@ -83,6 +95,16 @@ def git_revision() -> str:
         return "unknown"
 
 
+def write_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez_compressed`` with fixed member dates: the bytes depend only on the arrays."""
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with archive.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+
 class RunStore:
     """Reads and writes one run directory."""
 
@@ -109,7 +131,8 @@ class RunStore:
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
             return stored, self.state_path.exists()
-        if self.dir.exists() and any(p for p in self.dir.iterdir() if not p.name.startswith(".")):
+        if self.dir.exists() and any(p for p in self.dir.iterdir()
+                                     if not p.name.startswith(".") and p.name not in BOOKKEEPING_FILES):
             raise ResultsError(f"{self.dir} exists and is not a goalgan run directory; choose an empty or new --out")
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
@@ -145,28 +168,41 @@ class RunStore:
     def metrics_path(self) -> Path:
         return self.dir / "metrics.parquet"
 
+    @property
+    def timing_path(self) -> Path:
+        return self.dir / "timing.parquet"
+
     def read_metrics(self) -> pd.DataFrame:
+        """The metrics table with its timing columns joined back in."""
         if not self.metrics_path.exists():
             return pd.DataFrame()
+        frame = self._read_parquet(self.metrics_path)
+        if self.timing_path.exists():
+            timing = self._read_parquet(self.timing_path)
+            frame = frame.drop(columns=[c for c in TIMING_COLUMNS if c in frame and c in timing])
+            frame = frame.merge(timing, on="outer_iteration", how="left")
+        return frame
+
+    def _read_parquet(self, path: Path) -> pd.DataFrame:
         try:
-            return pd.read_parquet(self.metrics_path)
+            return pd.read_parquet(path)
         except Exception as err:  # pyarrow raises several types for damaged files
-            raise ResultsError(f"{self.metrics_path} is corrupt ({err.__class__.__name__}); "
+            raise ResultsError(f"{path} is corrupt ({err.__class__.__name__}); "
                                "delete it and rerun with --resume to recompute from the state") from None
 
     def write_metrics(self, rows: list[dict[str, Any]]) -> None:
         frame = pd.DataFrame(rows)
-        _atomic_via_tmp(self.metrics_path, lambda tmp: frame.to_parquet(tmp, index=False))
+        timing = [c for c in TIMING_COLUMNS if c in frame]
+        times = frame[["outer_iteration", *timing]]
+        _atomic_via_tmp(self.timing_path, lambda tmp: times.to_parquet(tmp, index=False))
+        results = frame.drop(columns=timing)
+        _atomic_via_tmp(self.metrics_path, lambda tmp: results.to_parquet(tmp, index=False))
 
     # ----------------------------------------------------------------- arrays
     def write_arrays(self, kind: str, iteration: int, **arrays: np.ndarray) -> None:
         path = self.dir / kind / f"iter_{iteration:04d}.npz"
 
-        def write(tmp: str) -> None:
-            with open(tmp, "wb") as handle:
-                np.savez_compressed(handle, **arrays)
-
-        _atomic_via_tmp(path, write)
+        _atomic_via_tmp(path, lambda tmp: write_npz(tmp, arrays))
 
     def read_arrays(self, kind: str, iteration: int) -> dict[str, np.ndarray]:
         path = self.dir / kind / f"iter_{iteration:04d}.npz"
@@ -184,9 +220,13 @@ class RunStore:
         return self.dir / "state.pt"
 
     def save_torch(self, path: Path, obj: Any) -> None:
+        import io
+
         import torch
 
-        _atomic_via_tmp(path, lambda tmp: torch.save(obj, tmp))
+        buffer = io.BytesIO()  # torch names the archive after the file: save off-disk, then write
+        torch.save(obj, buffer)
+        atomic_write_bytes(path, buffer.getvalue())
 
     def load_state(self) -> dict[str, Any]:
         import torch

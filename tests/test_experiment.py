@@ -76,3 +76,19 @@ def test_run_directory_holds_config_metrics_goals_maps_and_checkpoints(smoke_cfg
 def test_smoke_runs_of_other_envs_and_methods(env, method, dim):
     df = run_experiment(build_config(env, method, seed=0, scale="smoke", dim=dim))
     assert len(df) == 5 and df["coverage"].between(0, 1).all()
+
+
+def _files(root):
+    return {p.relative_to(root): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_same_config_and_seed_give_byte_identical_run_directories(smoke_cfg, tmp_path):
+    run_experiment(smoke_cfg, tmp_path / "a")
+    run_experiment(smoke_cfg, tmp_path / "b", stop_after=2)
+    run_experiment(smoke_cfg, tmp_path / "b", resume=True)  # interrupted and resumed
+    a, b = _files(tmp_path / "a"), _files(tmp_path / "b")
+    assert set(a) == set(b)
+    differing = sorted(str(k) for k in a if a[k] != b[k])
+    assert differing == ["timing.parquet"]  # wall-clock times only
+    metrics = RunStore(tmp_path / "b").read_metrics()
+    assert "wall_time_s" in metrics and metrics["wall_time_s"].is_monotonic_increasing

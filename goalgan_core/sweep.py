@@ -1,0 +1,376 @@
+"""Sweeps: a grid of (env, method, seed) runs, in parallel on this machine or on a Ray cluster.
+
+Every run lives in the study layout ``<out>/<scale>/<profile>/<task>/<method>/seed_<s>/`` (so
+notebooks and ``goalgan figures`` find sweep results) and is executed by ``execute_run`` in a
+process of its own: a local process pool (``local``) or a Ray task (``ray``). The two differ
+only in who calls ``execute_run``, so they write the same result files (config, metrics, arrays,
+checkpoints, state: byte-identical for the same config and seed; only timing.parquet,
+budget.json and run.log measure the machine).
+
+* Finished runs are skipped, interrupted ones resume from their last stored iteration.
+* A run is executed only under an exclusive ``fcntl`` lock on ``<run>/.lock``. The kernel drops
+  the lock when its holder dies (even by SIGKILL), so a lock left by a killed sweep is never
+  mistaken for a live one, and two sweeps on one directory never run the same run at once: a run
+  locked by another process is retried until that process finishes it.
+* A run that raises keeps its traceback in ``error.txt`` and its output in ``run.log``; the
+  others go on, and the failures are listed at the end.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import socket
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import pandas as pd
+
+from goalgan_core.errors import ConfigError
+from goalgan_core.results import RunStore, atomic_write_bytes
+from goalgan_core.study import RunSpec, run_dir
+
+EXECUTORS = ("local", "ray")
+
+SECONDS_PER_ITERATION = {"point-maze": 6.0, "multi-path-maze": 6.0, "maze": 6.0, "point-nd": 2.3}
+"""Fallback projection for --dry-run when the output directory holds no finished run of a task:
+seconds per outer iteration measured on the 2-core development machine (quick scale, code
+profile, one run per core; supplement-profile maze runs take about 5 s)."""
+
+
+# ---------------------------------------------------------------------- the grid
+def parse_seeds(text: str) -> list[int]:
+    """'0-9', '0,3,7', '4' or a mix ('0-2,5') -> sorted unique seeds."""
+    seeds: set[int] = set()
+    for part in str(text).replace(" ", "").split(","):
+        if not part:
+            continue
+        try:
+            if "-" in part:
+                lo, hi = part.split("-", 1)
+                if int(hi) < int(lo):
+                    raise ValueError
+                seeds.update(range(int(lo), int(hi) + 1))
+            else:
+                seeds.add(int(part))
+        except ValueError:
+            raise ConfigError(f"--seeds {text!r}: use a range like 0-9 or a list like 0,3,7") from None
+    if not seeds or min(seeds) < 0:
+        raise ConfigError(f"--seeds {text!r}: give at least one non-negative seed")
+    return sorted(seeds)
+
+
+def expand_grid(envs: Sequence[str], methods: Sequence[str], seeds: Sequence[int],
+                dims: Sequence[int] = (2, 3, 4, 5, 6)) -> list[RunSpec]:
+    """One RunSpec per (env, [dim,] method, seed); point-nd expands over ``dims``."""
+    from goalgan_core.config import ENVS, METHODS
+
+    for env in envs:
+        if env not in ENVS:
+            raise ConfigError(f"env {env!r} is unknown; choose from {', '.join(ENVS)}")
+        if env == "maze":
+            raise ConfigError("env 'maze' needs a maze file per run; sweeps take the built-in mazes and point-nd")
+    for method in methods:
+        if method not in METHODS:
+            raise ConfigError(f"method {method!r} is unknown; choose from {', '.join(METHODS)}")
+    specs = []
+    for env in envs:
+        for dim in (dims if env == "point-nd" else [None]):
+            specs += [RunSpec(env, m, s, dim) for m in methods for s in seeds]
+    return specs
+
+
+def config_of(spec: RunSpec, scale: str, profile: str):
+    from goalgan_core.profiles import build_config
+
+    return build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim)
+
+
+def iterations_done(path: Path) -> int:
+    store = RunStore(path)
+    if not store.metrics_path.exists():
+        return -1
+    return int(store.read_metrics()["outer_iteration"].max())
+
+
+# ---------------------------------------------------------------------- one run, in its own process
+class RunLock:
+    """Exclusive, non-blocking lock on ``<run>/.lock``, released by the kernel if the holder dies."""
+
+    def __init__(self, path: Path) -> None:
+        self.path, self.fd = path, None
+
+    def acquire(self) -> bool:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            return False
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}).encode())
+        self.fd = fd
+        return True
+
+    def release(self) -> None:
+        if self.fd is not None:
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
+
+
+def execute_run(spec: RunSpec, scale: str, profile: str, root: str) -> dict:
+    """Run (or finish) one run under its lock. Returns {'status': done|skipped|busy|failed, ...}."""
+    import torch
+
+    from goalgan_core.experiment import run_experiment
+
+    torch.set_num_threads(1)
+    out = run_dir(Path(root), scale, profile, spec)
+    cfg = config_of(spec, scale, profile)
+    lock = RunLock(out / ".lock")
+    if not lock.acquire():
+        return {"status": "busy"}
+    try:
+        if iterations_done(out) >= cfg.run.outer_iterations:
+            return {"status": "skipped"}
+        total = cfg.run.outer_iterations
+
+        def on_iteration(row: dict) -> None:
+            progress = {"iteration": int(row["outer_iteration"]), "total": total, "coverage": float(row["coverage"])}
+            atomic_write_bytes(out / ".progress.json", json.dumps(progress).encode())
+
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        with open(out / "run.log", "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+            print(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} pid {os.getpid()} on {socket.gethostname()}: "
+                  f"{spec.task} {spec.method} seed {spec.seed} ({scale}, {profile})", flush=True)
+            try:
+                run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration)
+            except BaseException:
+                traceback.print_exc()
+                atomic_write_bytes(out / "error.txt", traceback.format_exc().encode())
+                raise
+            finally:
+                _add_budget(out, time.process_time() - cpu0, time.perf_counter() - wall0)
+        with contextlib.suppress(FileNotFoundError):
+            (out / "error.txt").unlink()
+        return {"status": "done"}
+    except Exception as err:
+        last = str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__
+        return {"status": "failed", "error": f"{type(err).__name__}: {last}", "dir": str(out)}
+    finally:
+        lock.release()
+
+
+def _add_budget(out: Path, cpu_s: float, wall_s: float) -> None:
+    path = out / "budget.json"
+    budget = {"cpu_s": 0.0, "wall_s": 0.0, "attempts": 0}
+    with contextlib.suppress(FileNotFoundError, json.JSONDecodeError):
+        budget.update(json.loads(path.read_text()))
+    budget = {"cpu_s": budget["cpu_s"] + cpu_s, "wall_s": budget["wall_s"] + wall_s, "attempts": budget["attempts"] + 1}
+    atomic_write_bytes(path, json.dumps(budget).encode())
+
+
+# ---------------------------------------------------------------------- executors
+class LocalExecutor:
+    """A process pool sized to the cores; each run in a fresh (spawned) process."""
+
+    def __init__(self, jobs: int) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                                        max_tasks_per_child=1)
+
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str):
+        return self.pool.submit(execute_run, spec, scale, profile, root)
+
+    def wait(self, handles: list, timeout: float) -> tuple[list, list]:
+        from concurrent.futures import FIRST_COMPLETED, wait
+
+        done, rest = wait(handles, timeout=timeout, return_when=FIRST_COMPLETED)
+        return list(done), list(rest)
+
+    def result(self, handle) -> dict:
+        try:
+            return handle.result()
+        except Exception as err:  # the worker process died (e.g. killed)
+            return {"status": "failed", "error": f"worker process died ({type(err).__name__})"}
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayExecutor:
+    """Each run a Ray task (one CPU). ``address``: an existing cluster ('auto' or host:port);
+    None starts a local Ray instance with ``jobs`` CPUs."""
+
+    def __init__(self, jobs: int, address: Optional[str]) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError("the ray executor needs Ray: pip install 'goalgan[cluster]'") from None
+        self.ray = ray
+        if not ray.is_initialized():
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str):
+        return self.remote.remote(spec, scale, profile, root)
+
+    def wait(self, handles: list, timeout: float) -> tuple[list, list]:
+        if not handles:
+            return [], []
+        return self.ray.wait(handles, num_returns=1, timeout=timeout)
+
+    def result(self, handle) -> dict:
+        try:
+            return self.ray.get(handle)
+        except Exception as err:
+            return {"status": "failed", "error": f"ray task failed ({type(err).__name__})"}
+
+    def close(self) -> None:
+        pass
+
+
+# ---------------------------------------------------------------------- the sweep
+@dataclass
+class SweepReport:
+    done: list[RunSpec] = field(default_factory=list)
+    skipped: list[RunSpec] = field(default_factory=list)
+    failed: list[tuple[RunSpec, str]] = field(default_factory=list)
+
+
+def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path, executor: str = "local",
+              jobs: int = 2, ray_address: Optional[str] = None, log: Callable[[str], None] = print,
+              progress: bool = True, retry_busy_after: float = 2.0, refresh: float = 10.0) -> SweepReport:
+    """Run every spec not yet complete in ``out``; see the module docstring."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
+    if jobs < 1:
+        raise ConfigError(f"--jobs {jobs} must be >= 1")
+    root = str(Path(out).resolve())
+    for spec in specs:  # validate every config before starting anything
+        config_of(spec, scale, profile)
+    pool = LocalExecutor(jobs) if executor == "local" else RayExecutor(jobs, ray_address)
+    report = SweepReport()
+    queue = list(specs)
+    running: dict = {}
+    busy: list[tuple[float, RunSpec]] = []
+    last_line = 0.0
+    try:
+        while queue or running or busy:
+            now = time.time()
+            queue += [s for t, s in busy if now - t >= retry_busy_after]
+            busy = [(t, s) for t, s in busy if now - t < retry_busy_after]
+            while queue and len(running) < jobs:
+                spec = queue.pop(0)
+                running[pool.submit(spec, scale, profile, root)] = spec
+            finished, _ = pool.wait(list(running), timeout=1.0)
+            for handle in finished:
+                spec = running.pop(handle)
+                result = pool.result(handle)
+                status = result["status"]
+                if status == "done":
+                    report.done.append(spec)
+                    log(f"done    {_name(spec)}: coverage {_last_coverage(root, scale, profile, spec)}")
+                elif status == "skipped":
+                    report.skipped.append(spec)
+                elif status == "busy":  # another process holds its lock: retry later
+                    busy.append((time.time(), spec))
+                else:
+                    report.failed.append((spec, result.get("error", "unknown error")))
+                    log(f"FAILED  {_name(spec)}: {result.get('error')} (see {result.get('dir', '')}/error.txt)")
+            if progress and time.time() - last_line >= refresh and (running or busy):
+                log(status_line(report, running.values(), busy, root, scale, profile))
+                last_line = time.time()
+    finally:
+        pool.close()
+    return report
+
+
+def _name(spec: RunSpec) -> str:
+    return f"{spec.task}/{spec.method}/seed_{spec.seed}"
+
+
+def _last_coverage(root: str, scale: str, profile: str, spec: RunSpec) -> str:
+    metrics = RunStore(run_dir(Path(root), scale, profile, spec)).read_metrics()
+    return f"{metrics['coverage'].iloc[-1]:.3f}" if not metrics.empty else "?"
+
+
+def status_line(report: SweepReport, running, busy, root: str, scale: str, profile: str) -> str:
+    """'3 done, 2 running, 1 waiting, 0 failed | task/method/seed itr 12/60 cov 0.41 | ...'."""
+    parts = []
+    for spec in running:
+        path = run_dir(Path(root), scale, profile, spec) / ".progress.json"
+        try:
+            p = json.loads(path.read_text())
+            parts.append(f"{_name(spec)} itr {p['iteration']}/{p['total']} cov {p['coverage']:.2f}")
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            parts.append(f"{_name(spec)} starting")
+    head = (f"{len(report.done) + len(report.skipped)} done, {len(parts)} running, {len(busy)} waiting for a lock, "
+            f"{len(report.failed)} failed")
+    return " | ".join([head] + parts)
+
+
+# ---------------------------------------------------------------------- reports
+def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> pd.DataFrame:
+    """Per (env, method): runs, env steps (training and teacher), CPU and wall time."""
+    rows = []
+    for spec in specs:
+        path = run_dir(Path(out), scale, profile, spec)
+        metrics = RunStore(path).read_metrics()
+        if metrics.empty:
+            continue
+        budget = {"cpu_s": float("nan"), "wall_s": float("nan")}
+        with contextlib.suppress(FileNotFoundError, json.JSONDecodeError):
+            budget.update(json.loads((path / "budget.json").read_text()))
+        last = metrics.iloc[-1]
+        rows.append({"env": spec.task, "method": spec.method, "runs": 1, "env_steps": int(last["env_steps"]),
+                     "teacher_env_steps": int(last.get("teacher_env_steps", 0) or 0),
+                     "cpu_s": budget["cpu_s"], "wall_s": budget["wall_s"]})
+    if not rows:
+        return pd.DataFrame(columns=["env", "method", "runs", "env_steps", "teacher_env_steps", "cpu_s", "wall_s"])
+    table = pd.DataFrame(rows).groupby(["env", "method"], as_index=False).sum(min_count=1)
+    total = table.sum(numeric_only=True, min_count=1)
+    table = pd.concat([table, pd.DataFrame([{"env": "total", "method": "", **total.to_dict()}])], ignore_index=True)
+    return table.astype({"runs": int, "env_steps": int, "teacher_env_steps": int})
+
+
+def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> tuple[pd.DataFrame, float]:
+    """The run list with each run's state and projected seconds, and the projected total.
+
+    Seconds per outer iteration come from finished runs of the same task and method in ``out``
+    (their measured steps/s), else from SECONDS_PER_ITERATION."""
+    measured: dict[tuple[str, str], float] = {}
+    rows = []
+    for spec in specs:
+        path = run_dir(Path(out), scale, profile, spec)
+        metrics = RunStore(path).read_metrics()
+        if not metrics.empty and "wall_time_s" in metrics and metrics["outer_iteration"].max() > 0:
+            last = metrics.iloc[-1]
+            measured.setdefault((spec.task, spec.method), last["wall_time_s"] / last["outer_iteration"])
+    for spec in specs:
+        total = config_of(spec, scale, profile).run.outer_iterations
+        done = max(0, iterations_done(run_dir(Path(out), scale, profile, spec)))
+        per_itr = measured.get((spec.task, spec.method), SECONDS_PER_ITERATION.get(spec.env, 6.0))
+        state = "done" if done >= total else ("partial" if done > 0 else "new")
+        rows.append({"run": _name(spec), "state": state, "iterations": f"{done}/{total}",
+                     "projected_s": max(0, total - done) * per_itr,
+                     "source": "measured here" if (spec.task, spec.method) in measured else "default table"})
+    table = pd.DataFrame(rows)
+    return table, float(table["projected_s"].sum()) if len(table) else 0.0
+
+
+def print_table(frame: pd.DataFrame, file=sys.stdout) -> None:
+    print(frame.to_string(index=False, float_format=lambda v: f"{v:,.1f}"), file=file)

@@ -1,0 +1,129 @@
+"""Sweeps: a tiny grid completes, survives SIGKILL of the parent and a worker, tolerates a second
+concurrent sweep on the same directory, reports a failing run, and gives the same results on Ray."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from goalgan_core.cli import main
+from goalgan_core.errors import ConfigError
+from goalgan_core.results import BOOKKEEPING_FILES, RunStore
+from goalgan_core.study import run_dir
+from goalgan_core.sweep import budget_table, dry_run, expand_grid, parse_seeds, run_sweep
+
+SCALE, PROFILE = "smoke", "code"
+GRID = expand_grid(["point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2])
+VOLATILE = {"timing.parquet", ".lock", ".progress.json", *BOOKKEEPING_FILES}
+
+
+def result_files(root: Path) -> dict:
+    """Every results file of every run (bytes), without the files that measure the machine."""
+    files = {}
+    for spec in GRID:
+        path = run_dir(root, SCALE, PROFILE, spec)
+        for f in sorted(path.rglob("*")):
+            if f.is_file() and f.name not in VOLATILE:
+                files[str(f.relative_to(root))] = f.read_bytes()
+    return files
+
+
+def sweep_command(out: Path, jobs: int = 2) -> list[str]:
+    return [sys.executable, "-m", "goalgan_core.cli", "sweep", "--envs", "point-nd", "--dims", "2",
+            "--methods", "goal-gan", "uniform", "--seeds", "0-1", "--scale", SCALE, "--profile", PROFILE,
+            "--out", str(out), "--jobs", str(jobs), "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference")
+    report = run_sweep(GRID, SCALE, PROFILE, out, jobs=2, progress=False, log=lambda _: None)
+    assert len(report.done) == len(GRID) and not report.failed
+    return out
+
+
+def test_seed_ranges_and_grid():
+    assert parse_seeds("0-3,7") == [0, 1, 2, 3, 7] and parse_seeds("5") == [5]
+    with pytest.raises(ConfigError, match="range like 0-9"):
+        parse_seeds("three")
+    with pytest.raises(ConfigError, match="unknown"):
+        expand_grid(["moon"], ["goal-gan"], [0])
+    assert len(expand_grid(["point-maze", "point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2, 3])) == 12
+
+
+def test_tiny_sweep_completes_with_budget_and_a_second_call_skips_everything(reference, capsys):
+    for spec in GRID:
+        metrics = RunStore(run_dir(reference, SCALE, PROFILE, spec)).read_metrics()
+        assert metrics["outer_iteration"].max() == 4
+    table = budget_table(GRID, SCALE, PROFILE, reference)
+    total = table[table["env"] == "total"].iloc[0]
+    assert total["runs"] == 4 and total["env_steps"] > 0 and total["cpu_s"] > 0 and total["wall_s"] > 0
+    report = run_sweep(GRID, SCALE, PROFILE, reference, jobs=2, progress=False, log=lambda _: None)
+    assert len(report.skipped) == len(GRID) and not report.done
+    plan, seconds = dry_run(GRID, SCALE, PROFILE, reference)
+    assert set(plan["state"]) == {"done"} and seconds == 0
+
+
+def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
+    out = tmp_path / "killed"
+    parent = subprocess.Popen(sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    victim, deadline = None, time.time() + 120
+    while victim is None and time.time() < deadline and parent.poll() is None:
+        for spec in GRID:  # a worker in the middle of a run: stored iterations 1..3 of 4
+            path = run_dir(out, SCALE, PROFILE, spec)
+            try:
+                progress = json.loads((path / ".progress.json").read_text())
+                pid = json.loads((path / ".lock").read_text())["pid"]
+            except (FileNotFoundError, json.JSONDecodeError, KeyError):
+                continue
+            if 1 <= progress["iteration"] < progress["total"]:
+                victim = pid
+                break
+        time.sleep(0.05)
+    assert victim is not None, "no run was caught mid-way"
+    os.kill(parent.pid, signal.SIGKILL)
+    os.kill(victim, signal.SIGKILL)
+    parent.wait()
+    rerun = subprocess.run(sweep_command(out), capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr
+    assert result_files(out) == result_files(reference)
+
+
+def test_two_concurrent_sweeps_on_one_directory(reference, tmp_path):
+    out = tmp_path / "shared"
+    first = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    second = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    assert first.wait(timeout=600) == 0 and second.wait(timeout=600) == 0
+    assert result_files(out) == result_files(reference)
+    for spec in GRID:  # each run was executed exactly once
+        log = (run_dir(out, SCALE, PROFILE, spec) / "run.log").read_text()
+        assert log.count("--- ") == 1
+
+
+def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
+    broken = run_dir(tmp_path, SCALE, PROFILE, GRID[0])
+    broken.mkdir(parents=True)
+    (broken / "config.json").write_text("{not json")
+    code = main(sweep_command(tmp_path)[3:])
+    err = capsys.readouterr().err
+    assert code == 1 and "run failed: point-nd-2/goal-gan/seed_0" in err and "corrupt" in err
+    assert "config.json is corrupt" in (broken / "error.txt").read_text()
+    assert (broken / "run.log").exists()
+    for spec in GRID[1:]:
+        assert RunStore(run_dir(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 4
+
+
+def test_ray_executor_gives_the_local_results(reference, tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        report = run_sweep(GRID, SCALE, PROFILE, tmp_path, executor="ray", jobs=2, progress=False, log=lambda _: None)
+    finally:
+        ray.shutdown()
+    assert len(report.done) == len(GRID) and not report.failed
+    assert result_files(tmp_path) == result_files(reference)
