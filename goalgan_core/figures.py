@@ -20,7 +20,8 @@ import pandas as pd
 
 from goalgan_core.errors import ConfigError, GoalGANError
 from goalgan_core.results import atomic_write_bytes, git_revision
-from goalgan_core.study import RunSpec, load_study, run_dir, run_study
+from goalgan_core.study import load_study, run_study
+from goalgan_core.sweep import RunSpec, run_dir
 
 FIGURES: dict[str, str] = {
     "fig01_environments": "paper Fig. 1: the tasks",

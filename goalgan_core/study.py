@@ -10,31 +10,15 @@ figures come from the notebooks (``goalgan figures``, ``figures.py``).
 from __future__ import annotations
 
 import json
-import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Sequence
 
 import pandas as pd
 
-from goalgan_core.profiles import build_config
-from goalgan_core.errors import GoalGANError
 from goalgan_core.results import RunStore, atomic_write_bytes
+from goalgan_core.sweep import RunSpec, run_dir, run_sweep
 
 NDIM_DIMS = (2, 3, 4, 5, 6)
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    env: str
-    method: str
-    seed: int
-    dim: Optional[int] = None
-
-    @property
-    def task(self) -> str:
-        return f"{self.env}-{self.dim}" if self.dim is not None else self.env
 
 
 def point_mass_specs(seeds: Sequence[int], methods: Sequence[str] = ("goal-gan", "uniform"),
@@ -44,44 +28,12 @@ def point_mass_specs(seeds: Sequence[int], methods: Sequence[str] = ("goal-gan",
     return specs
 
 
-def run_dir(results: Path, scale: str, profile: str, spec: RunSpec) -> Path:
-    return Path(results) / scale / profile / spec.task / spec.method / f"seed_{spec.seed}"
-
-
-def run_one(spec: RunSpec, scale: str, profile: str, results: Path) -> str:
-    """Run (or finish) one run; returns its directory. Finished runs are left untouched."""
-    import torch
-
-    from goalgan_core.experiment import run_experiment
-
-    torch.set_num_threads(1)
-    cfg = build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim)
-    out = run_dir(results, scale, profile, spec)
-    store = RunStore(out)
-    done = store.metrics_path.exists() and store.read_metrics()["outer_iteration"].max() >= cfg.run.outer_iterations
-    if not done:
-        run_experiment(cfg, out, resume=(out / "config.json").exists())
-    return str(out)
-
-
 def run_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path, jobs: int = 1,
               log=print) -> list[str]:
-    """Run every spec, ``jobs`` at a time; failures are collected and reported at the end."""
-    failures: list[str] = []
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(run_one, s, scale, profile, Path(results)): s for s in specs}
-        for i, future in enumerate(as_completed(futures), start=1):
-            spec = futures[future]
-            try:
-                path = future.result()
-                metrics = RunStore(path).read_metrics()
-                log(f"[{i}/{len(specs)}] {spec.task} {spec.method} seed {spec.seed}: "
-                    f"coverage {metrics['coverage'].iloc[-1]:.3f} ({metrics['wall_time_s'].iloc[-1]:.0f} s)")
-            except GoalGANError as err:
-                failures.append(f"{spec}: {err}")
-            except Exception:  # report every failure at the end instead of stopping the study
-                failures.append(f"{spec}: {traceback.format_exc(limit=3)}")
-    return failures
+    """Run every spec not yet complete, ``jobs`` at a time, through the sweep machinery (one
+    process per run, run locks); failures are collected and returned, the others go on."""
+    report = run_sweep(specs, scale, profile, results, jobs=jobs, log=log, progress=False)
+    return [f"{spec}: {error}" for spec, error in report.failed]
 
 
 def load_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path) -> pd.DataFrame:

@@ -34,7 +34,6 @@ import pandas as pd
 
 from goalgan_core.errors import ConfigError
 from goalgan_core.results import RunStore, atomic_write_bytes
-from goalgan_core.study import RunSpec, run_dir
 
 EXECUTORS = ("local", "ray")
 
@@ -45,6 +44,24 @@ profile, one run per core; supplement-profile maze runs take about 5 s)."""
 
 
 # ---------------------------------------------------------------------- the grid
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a grid; its directory is ``run_dir(results, scale, profile, spec)``."""
+
+    env: str
+    method: str
+    seed: int
+    dim: Optional[int] = None
+
+    @property
+    def task(self) -> str:
+        return f"{self.env}-{self.dim}" if self.dim is not None else self.env
+
+
+def run_dir(results: Path, scale: str, profile: str, spec: RunSpec) -> Path:
+    return Path(results) / scale / profile / spec.task / spec.method / f"seed_{spec.seed}"
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-9', '0,3,7', '4' or a mix ('0-2,5') -> sorted unique seeds."""
     seeds: set[int] = set()
