@@ -26,6 +26,7 @@ study: venv
 bench: venv
 	EXTRAS=bench bash scripts/setup_venv.sh
 	$(VENV)/bin/python benchmarks/run.py
+	$(VENV)/bin/python benchmarks/sweep.py
 
 clean-venv:
 	rm -rf $(VENV)

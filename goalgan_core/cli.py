@@ -58,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time (default: the cores)")
     sweep.add_argument("--ray-address", default=None, help="an existing Ray cluster ('auto' or host:port)")
     sweep.add_argument("--dry-run", action="store_true", help="print the runs and their projected cost, run nothing")
+    sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                       help="override a config value in every run (repeatable)")
     sweep.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
     figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
@@ -152,8 +154,9 @@ def _sweep(args: argparse.Namespace) -> int:
     from goalgan_core import sweep
 
     specs = sweep.expand_grid(args.envs, args.methods, sweep.parse_seeds(args.seeds), args.dims)
+    overrides = _parse_overrides(args.overrides)
     if args.dry_run:
-        table, total = sweep.dry_run(specs, args.scale, args.profile, args.out)
+        table, total = sweep.dry_run(specs, args.scale, args.profile, args.out, overrides)
         sweep.print_table(table)
         print(f"{len(specs)} runs, {int((table['state'] == 'done').sum())} done; projected {total / 3600:.2f} h of "
               f"one core, about {total / 3600 / max(1, args.jobs):.2f} h with {args.jobs} jobs")
@@ -162,7 +165,7 @@ def _sweep(args: argparse.Namespace) -> int:
           f"{args.jobs} at a time -> {args.out}")
     start = time.perf_counter()
     report = sweep.run_sweep(specs, args.scale, args.profile, args.out, args.executor, args.jobs, args.ray_address,
-                             progress=not args.no_progress)
+                             progress=not args.no_progress, overrides=overrides)
     print(f"\nbudget ({time.perf_counter() - start:.0f} s wall for this sweep):")
     sweep.print_table(sweep.budget_table(specs, args.scale, args.profile, args.out))
     print(f"{len(report.done)} run, {len(report.skipped)} already complete, {len(report.failed)} failed")

@@ -103,10 +103,10 @@ def expand_grid(envs: Sequence[str], methods: Sequence[str], seeds: Sequence[int
     return specs
 
 
-def config_of(spec: RunSpec, scale: str, profile: str):
+def config_of(spec: RunSpec, scale: str, profile: str, overrides: Optional[dict[str, str]] = None):
     from goalgan_core.profiles import build_config
 
-    return build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim)
+    return build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim, overrides=overrides)
 
 
 def iterations_done(path: Path) -> int:
@@ -143,15 +143,17 @@ class RunLock:
             self.fd = None
 
 
-def execute_run(spec: RunSpec, scale: str, profile: str, root: str) -> dict:
-    """Run (or finish) one run under its lock. Returns {'status': done|skipped|busy|failed, ...}."""
+def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
+                overrides: Optional[dict[str, str]] = None) -> dict:
+    """Run (or finish) one run under its lock. Returns {'status': done|skipped|busy|failed, ...}.
+    ``overrides`` are ``--set`` values applied to every run of the sweep."""
     import torch
 
     from goalgan_core.experiment import run_experiment
 
     torch.set_num_threads(1)
     out = run_dir(Path(root), scale, profile, spec)
-    cfg = config_of(spec, scale, profile)
+    cfg = config_of(spec, scale, profile, overrides)
     lock = RunLock(out / ".lock")
     if not lock.acquire():
         return {"status": "busy"}
@@ -206,8 +208,8 @@ class LocalExecutor:
         self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                                         max_tasks_per_child=1)
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str):
-        return self.pool.submit(execute_run, spec, scale, profile, root)
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
+        return self.pool.submit(execute_run, spec, scale, profile, root, overrides)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -242,8 +244,8 @@ class RayExecutor:
                 ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
         self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str):
-        return self.remote.remote(spec, scale, profile, root)
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
+        return self.remote.remote(spec, scale, profile, root, overrides)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
         if not handles:
@@ -270,7 +272,8 @@ class SweepReport:
 
 def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path, executor: str = "local",
               jobs: int = 2, ray_address: Optional[str] = None, log: Callable[[str], None] = print,
-              progress: bool = True, retry_busy_after: float = 2.0, refresh: float = 10.0) -> SweepReport:
+              progress: bool = True, retry_busy_after: float = 2.0, refresh: float = 10.0,
+              overrides: Optional[dict[str, str]] = None) -> SweepReport:
     """Run every spec not yet complete in ``out``; see the module docstring."""
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
@@ -278,7 +281,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
         raise ConfigError(f"--jobs {jobs} must be >= 1")
     root = str(Path(out).resolve())
     for spec in specs:  # validate every config before starting anything
-        config_of(spec, scale, profile)
+        config_of(spec, scale, profile, overrides)
     pool = LocalExecutor(jobs) if executor == "local" else RayExecutor(jobs, ray_address)
     report = SweepReport()
     queue = list(specs)
@@ -292,7 +295,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
             busy = [(t, s) for t, s in busy if now - t < retry_busy_after]
             while queue and len(running) < jobs:
                 spec = queue.pop(0)
-                running[pool.submit(spec, scale, profile, root)] = spec
+                running[pool.submit(spec, scale, profile, root, overrides)] = spec
             finished, _ = pool.wait(list(running), timeout=1.0)
             for handle in finished:
                 spec = running.pop(handle)
@@ -364,7 +367,8 @@ def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | 
     return table.astype({"runs": int, "env_steps": int, "teacher_env_steps": int})
 
 
-def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> tuple[pd.DataFrame, float]:
+def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
+            overrides: Optional[dict[str, str]] = None) -> tuple[pd.DataFrame, float]:
     """The run list with each run's state and projected seconds, and the projected total.
 
     Seconds per outer iteration come from finished runs of the same task and method in ``out``
@@ -378,7 +382,7 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path)
             last = metrics.iloc[-1]
             measured.setdefault((spec.task, spec.method), last["wall_time_s"] / last["outer_iteration"])
     for spec in specs:
-        total = config_of(spec, scale, profile).run.outer_iterations
+        total = config_of(spec, scale, profile, overrides).run.outer_iterations
         done = max(0, iterations_done(run_dir(Path(out), scale, profile, spec)))
         per_itr = measured.get((spec.task, spec.method), SECONDS_PER_ITERATION.get(spec.env, 6.0))
         state = "done" if done >= total else ("partial" if done > 0 else "new")

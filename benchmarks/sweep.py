@@ -1,0 +1,68 @@
+"""Sweep benchmark: the per-seed cost of running seeds of one cheap config side by side.
+
+Measures, in one run, the point-maze Goal GAN at the paper's per-iteration budget (code profile:
+5 TRPO iterations of 20 000 steps, 300 GAN iterations, 10 000 on-policy replay states) for
+``--iterations`` outer iterations:
+    single - one run alone, in this process
+    sweep  - ``--seeds`` seeds through ``goalgan_core.sweep.run_sweep`` (one process per run,
+             ``--jobs`` at a time)
+and prints the per-seed cost of the sweep relative to the single run, and the projected wall time
+of the paper budget (300 outer iterations) for 10 seeds at that cost.
+
+Run: ``python benchmarks/sweep.py`` (also part of ``make bench``); writes benchmarks/sweep_results.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import goalgan_core  # noqa: F401
+import torch
+
+from goalgan_core.experiment import run_experiment
+from goalgan_core.profiles import build_config
+from goalgan_core.sweep import RunSpec, run_sweep
+
+PAPER_ITERATIONS = 300
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    overrides = {"run.outer_iterations": str(args.iterations)}
+    cfg = build_config("point-maze", "goal-gan", 0, "paper", "code", overrides=overrides)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_experiment(cfg, Path(tmp) / "single")
+        single = time.perf_counter() - start
+        specs = [RunSpec("point-maze", "goal-gan", s) for s in range(args.seeds)]
+        start = time.perf_counter()
+        report = run_sweep(specs, "paper", "code", Path(tmp) / "sweep", jobs=args.jobs, progress=False,
+                           log=lambda _: None, overrides=overrides)
+        sweep = time.perf_counter() - start
+    assert len(report.done) == args.seeds and not report.failed
+    per_seed = sweep / args.seeds
+    projected_10 = 10 * per_seed / args.iterations * PAPER_ITERATIONS
+    results = {"single_run_s": single, "sweep_s": sweep, "per_seed_s": per_seed,
+               "per_seed_over_single": per_seed / single,
+               "projected_10_seeds_paper_budget_min": projected_10 / 60}
+    for key, value in results.items():
+        print(f"{key:40s} {value:10.2f}")
+    out = {"results": results, "iterations": args.iterations, "seeds": args.seeds, "jobs": args.jobs,
+           "config": "point-maze goal-gan, code profile, paper per-iteration budget", "machine": platform.platform(),
+           "cpus": os.cpu_count(), "torch": torch.__version__}
+    Path(__file__).with_name("sweep_results.json").write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
