@@ -9,6 +9,11 @@ Measures, in one run, the point-maze Goal GAN at the paper's per-iteration budge
 and prints the per-seed cost of the sweep relative to the single run, and the projected wall time
 of the paper budget (300 outer iterations) for 10 seeds at that cost.
 
+It also measures what batching K seeds into one process could gain, on the two hot paths of an
+outer iteration: collecting K seeds' episodes in one collector call (K x the slots) vs K calls,
+and one TRPO step over K x the rows vs K steps (an upper bound for stacked per-seed policies,
+whose Fisher products cost the same FLOPs).
+
 Run: ``python benchmarks/sweep.py`` (also part of ``make bench``); writes benchmarks/sweep_results.json.
 """
 
@@ -25,11 +30,33 @@ from pathlib import Path
 import goalgan_core  # noqa: F401
 import torch
 
-from goalgan_core.experiment import run_experiment
+from goalgan_core.experiment import Experiment, run_experiment
+from goalgan_core.rollouts import GoalSchedule, collect
 from goalgan_core.profiles import build_config
 from goalgan_core.sweep import RunSpec, run_sweep
 
 PAPER_ITERATIONS = 300
+
+
+def batching_gain(k: int, steps: int = 20000) -> dict[str, float]:
+    """Time of K separate (collect, TRPO step) pairs over the time of one K-times-larger pair."""
+    cfg = build_config("point-maze", "goal-gan", 0, "paper", "code")
+    exp = Experiment(cfg)
+    goals = exp.task.sample_feasible(300 * k, exp.rng)
+
+    def one(n_goals: int, budget: int, slots: int) -> tuple[float, float]:
+        t0 = time.perf_counter()
+        batch = collect(exp.task, exp.policy.numpy_actor(), goals[:n_goals], GoalSchedule(n_goals, exp.rng), exp.rng,
+                        budget=budget, unit="steps", n_slots=slots)
+        t1 = time.perf_counter()
+        exp.policy_update(batch)
+        return t1 - t0, time.perf_counter() - t1
+
+    one(300, steps, 128)  # warm-up
+    separate = [one(300, steps, 128) for _ in range(k)]
+    joint = one(300 * k, steps * k, 128 * k)
+    return {f"collect_{k}_separate_over_joint": sum(c for c, _ in separate) / joint[0],
+            f"trpo_{k}_separate_over_joint": sum(t for _, t in separate) / joint[1]}
 
 
 def main() -> None:
@@ -55,7 +82,7 @@ def main() -> None:
     projected_10 = 10 * per_seed / args.iterations * PAPER_ITERATIONS
     results = {"single_run_s": single, "sweep_s": sweep, "per_seed_s": per_seed,
                "per_seed_over_single": per_seed / single,
-               "projected_10_seeds_paper_budget_min": projected_10 / 60}
+               "projected_10_seeds_paper_budget_min": projected_10 / 60, **batching_gain(4)}
     for key, value in results.items():
         print(f"{key:40s} {value:10.2f}")
     out = {"results": results, "iterations": args.iterations, "seeds": args.seeds, "jobs": args.jobs,

@@ -32,7 +32,7 @@ from typing import Callable, Optional, Sequence
 
 import pandas as pd
 
-from goalgan_core.errors import ConfigError
+from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.results import RunStore, atomic_write_bytes
 
 EXECUTORS = ("local", "ray")
@@ -135,6 +135,20 @@ class RunLock:
         os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "since": time.time()}).encode())
         self.fd = fd
         return True
+
+    def held_elsewhere(self) -> bool:
+        """True if another open file holds the lock now (a cheap probe; the worker still checks)."""
+        if not self.path.exists():
+            return False
+        fd = os.open(self.path, os.O_RDWR)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            return False
+        except BlockingIOError:
+            return True
+        finally:
+            os.close(fd)
 
     def release(self) -> None:
         if self.fd is not None:
@@ -280,8 +294,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     if jobs < 1:
         raise ConfigError(f"--jobs {jobs} must be >= 1")
     root = str(Path(out).resolve())
-    for spec in specs:  # validate every config before starting anything
-        config_of(spec, scale, profile, overrides)
+    # validate every config before starting anything
+    totals = {spec: config_of(spec, scale, profile, overrides).run.outer_iterations for spec in specs}
     pool = LocalExecutor(jobs) if executor == "local" else RayExecutor(jobs, ray_address)
     report = SweepReport()
     queue = list(specs)
@@ -295,7 +309,20 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
             busy = [(t, s) for t, s in busy if now - t < retry_busy_after]
             while queue and len(running) < jobs:
                 spec = queue.pop(0)
-                running[pool.submit(spec, scale, profile, root, overrides)] = spec
+                path = run_dir(Path(root), scale, profile, spec)
+                if RunLock(path / ".lock").held_elsewhere():
+                    busy.append((time.time(), spec))  # another sweep runs it: look again later
+                elif _complete(path, totals[spec]):
+                    report.skipped.append(spec)
+                else:
+                    running[pool.submit(spec, scale, profile, root, overrides)] = spec
+            if progress and time.time() - last_line >= refresh and (running or busy):
+                log(status_line(report, running.values(), busy, root, scale, profile))
+                last_line = time.time()
+            if not running:
+                if busy:
+                    time.sleep(min(1.0, retry_busy_after))
+                continue
             finished, _ = pool.wait(list(running), timeout=1.0)
             for handle in finished:
                 spec = running.pop(handle)
@@ -311,12 +338,16 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 else:
                     report.failed.append((spec, result.get("error", "unknown error")))
                     log(f"FAILED  {_name(spec)}: {result.get('error')} (see {result.get('dir', '')}/error.txt)")
-            if progress and time.time() - last_line >= refresh and (running or busy):
-                log(status_line(report, running.values(), busy, root, scale, profile))
-                last_line = time.time()
     finally:
         pool.close()
     return report
+
+
+def _complete(path: Path, total: int) -> bool:
+    try:
+        return iterations_done(path) >= total
+    except ResultsError:  # a damaged run: its worker reports the problem
+        return False
 
 
 def _name(spec: RunSpec) -> str:
