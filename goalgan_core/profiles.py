@@ -98,7 +98,6 @@ def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base["trpo.batch_unit"] == "episodes"
-    batch = int(base["trpo.batch_size"])
     if scale == "paper":
         return {"run.outer_iterations": 100 if env == "point-nd" else 300}
     if scale == "quick":

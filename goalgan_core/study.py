@@ -69,7 +69,6 @@ def point_mass_figures(metrics: pd.DataFrame, scale: str, profile: str, results:
         if sub.empty:
             continue
         fig, ax = plt.subplots(figsize=(5, 3.6))
-        seeds = sorted(sub["seed"].unique())
         plot_coverage_curves(sub, ax=ax, title=f"{title} ({scale} scale, {profile} profile)")
         path = figures / f"coverage_{env.replace('-', '_')}.png"
         write_figure(fig, path, _sidecar(sub, scale, profile, results, CI_METHOD, f"coverage vs outer iteration, {title}"))

@@ -2,7 +2,6 @@
 (through ``goalgan figures`` and, as a person opening them would, with no injected parameters)."""
 
 import json
-from pathlib import Path
 
 import nbformat
 import pytest
