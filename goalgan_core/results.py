@@ -82,14 +82,15 @@ def package_versions() -> dict[str, str]:
 
 
 def git_revision() -> str:
-    """The git revision of the goalgan checkout (with '-dirty' if it has local changes)."""
+    """The git revision of the goalgan checkout ('-dirty' if its code has uncommitted changes)."""
     root = Path(__file__).resolve().parent.parent
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
             return "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=10)
+        # the study's outputs (paper_figures/) being rewritten does not make the code dirty
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)paper_figures"], cwd=root, capture_output=True, text=True, timeout=10)
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
