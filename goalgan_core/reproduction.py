@@ -105,8 +105,9 @@ def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = (
                 ok = "yes" if mean >= 1.0 else "no"
             cells += [text, ok]
         dim = "" if pd.isna(row["dim"]) else str(int(row["dim"]))
-        target = row["target"] if isinstance(row["target"], str) else ""
+        iteration = row["iteration"] if isinstance(row["iteration"], str) else ""
+        target = row["target"] if isinstance(row["target"], str) else row["what"]
         tol = "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"
-        lines.append(f"| {row['check']} | {row['env']} | {row['method']} | {dim} | {row['iteration'] if isinstance(row['iteration'], str) else ''} | "
-                     f"{target or row['what']} | {tol} | " + " | ".join(cells) + " |")
+        head_cells = [row["check"], row["env"], row["method"], dim, iteration, target, tol]
+        lines.append("| " + " | ".join(head_cells + cells) + " |")
     return "\n".join(lines) + "\n"
