@@ -111,7 +111,7 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
                        dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
-    if cfg.env.name == "maze":
+    if cfg.env.maze_file is not None:
         from goalgan_core.envs.registry import make_task
 
         make_task(cfg.env, cfg.eval)  # parse the maze file before creating the run directory

@@ -16,7 +16,9 @@ from typing import Any, Optional
 
 from goalgan_core.errors import ConfigError
 
-ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd")
+ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-maze")
+ANT_ENVS = ("free-ant", "ant-maze")
+"""MuJoCo Ant tasks (SPEC §3.1-§3.3); the others are point masses."""
 METHODS = ("goal-gan", "uniform", "uniform-l2", "oracle", "oracle-feasible", "gan-fit-all",
            "goal-gan-true-label", "goal-gan-progress", "self-play", "sagg-riac")
 """Goal generators (SPEC §4, BASELINES.md); ``goalgan_core.goals.make_generator`` builds them."""
@@ -34,11 +36,12 @@ class EnvConfig:
     """The goal-reaching task."""
 
     name: str = "point-maze"
-    """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file) or point-nd."""
+    """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file), point-nd, free-ant or
+    ant-maze (the Ant in the U-maze, or in maze_file)."""
     dim: int = 2
     """Dimension N of the point mass (point-nd only; mazes are 2-D)."""
     maze_file: Optional[str] = None
-    """Path of a maze text file (env 'maze' only): '#' wall, '.' free, 'S' start."""
+    """Path of a maze text file (envs 'maze' and 'ant-maze'): '#' wall, '.' free, 'S' start."""
     horizon: int = 400
     """Training episode length T in steps (the episode also ends on success)."""
     eval_horizon: int = 400
@@ -52,12 +55,23 @@ class EnvConfig:
     dist_reward_weight: float = 0.0
     """w of the dense shaping reward -w * ||f(s) - g|| added at every step (method uniform-l2;
     the code's extend_dist_rew). The success reward and termination are kept."""
+    obs_extras: str = "rllab"
+    """Ant policy input: 'rllab' = observation + goal (Free Ant: + CoM x, y, the code's
+    append_transformed_obs); 'supplement' = observation + goal + vector CoM->goal + distance (B.1)."""
+    physics_threads: int = 0
+    """Threads stepping the Ant's physics (0 = the cores available, at most 8). Speed only:
+    results do not depend on it."""
 
     def __post_init__(self) -> None:
         _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
         _check(2 <= self.dim <= 10, f"env.dim={self.dim} is out of range; use 2..10")
         _check(self.name != "maze" or self.maze_file is not None,
                "env 'maze' needs a maze file; pass --maze-file FILE")
+        _check(self.maze_file is None or self.name in ("maze", "ant-maze"),
+               f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {self.name!r})")
+        _check(self.obs_extras in ("rllab", "supplement"),
+               f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")
+        _check(self.physics_threads >= 0, f"env.physics_threads={self.physics_threads} must be >= 0 (0 = auto)")
         _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")
         _check(self.eval_horizon >= 1, f"env.eval_horizon={self.eval_horizon} must be >= 1")
         _check(self.accel_max > 0, f"env.accel_max={self.accel_max} must be > 0")
@@ -324,7 +338,8 @@ class EvalConfig:
     cell_resolution: int = 4
     """Mazes: test goals at the centres of a k x k grid inside each free cell."""
     n_goals: int = 100
-    """N-dim point mass: number of fixed test goals drawn uniformly from the feasible region."""
+    """N-dim point mass: number of fixed test goals drawn uniformly from the feasible region.
+    Free Ant: a k x k grid over the goal box with k = floor(sqrt(n_goals)) (100: SPEC's 10 x 10)."""
     n_rollouts: int = 3
     """Rollouts per test goal (stochastic policy)."""
 

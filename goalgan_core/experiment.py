@@ -47,7 +47,7 @@ class Experiment:
         self.cfg = cfg
         self.rng = seed_everything(cfg.run.seed)
         self.task = make_task(cfg.env, cfg.eval)
-        self.policy = GaussianMLPPolicy(self.task.obs_dim + self.task.goal_dim, self.task.action_dim,
+        self.policy = GaussianMLPPolicy(self.task.policy_input_dim, self.task.action_dim,
                                         cfg.policy.hidden_sizes, cfg.policy.init_std, cfg.policy.learn_std)
         self.baseline = LinearFeatureBaseline()
         self.generator = make_generator(cfg, self.task)

@@ -22,12 +22,45 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Optional
 
-from goalgan_core.config import ENVS, PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
+from goalgan_core.config import ANT_ENVS, ENVS, PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
 from goalgan_core.errors import ConfigError
+
+
+def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
+    """Profile values of the Ant tasks (SPEC §2 columns Free Ant and Ant Maze).
+
+    ``code``: the authors' Ant launchers (goal_ant/ant_gan.py, maze_ant/maze_ant_gan.py): 64-64
+    tanh policy with learned std, gamma 0.99 / lambda 1 (rllab defaults), 100 000 steps per TRPO
+    iteration, 250 GAN iterations, goal noise 0.3 (Free Ant) / 0.5 (maze), on-policy replay states
+    in the maze only. ``supplement``: B.1/B.4/B.5 where they speak (policy input with the vector
+    to the goal and its distance, gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration,
+    200 GAN iterations, G 128-128 / D 256-256 ReLU, unit goal noise, novelty radius = epsilon);
+    B.5's 32-32 policy describes the point mass ("accelerations in the N dimensions"), so the
+    Ant keeps the code's 64-64. Both: 500-step episodes, 400-step coverage episodes, 3 rollouts
+    per test goal; the value baseline is the linear one (the code fits a Gaussian MLP for Free Ant).
+    """
+    maze = env == "ant-maze"
+    common = {"env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64),
+              "policy.learn_std": True, "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
+              "goals.replay_on_policy": 10000 if maze else 0, "eval.n_rollouts": 3, "eval.cell_resolution": 4}
+    if profile == "code":
+        return {**common, "env.obs_extras": "rllab", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
+                "trpo.batch_size": 100000, "trpo.batch_unit": "steps",
+                "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
+                "goals.discriminator_leaky_slope": 0.1, "goals.gan_iterations": 250,
+                "goals.pretrain_iterations": 250, "goals.goal_noise": 0.5 if maze else 0.3,
+                "goals.replay_radius": 0.3}
+    return {**common, "env.obs_extras": "supplement", "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
+            "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
+            "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
+            "goals.discriminator_leaky_slope": 0.0, "goals.gan_iterations": 200,
+            "goals.pretrain_iterations": 200, "goals.goal_noise": 1.0, "goals.replay_radius": None}
 
 
 def profile_values(profile: str, env: str) -> dict[str, Any]:
     """Algorithmic values of a profile for an environment, as dotted keys."""
+    if profile in PROFILES and env in ANT_ENVS:
+        return ant_profile_values(profile, env)
     if profile == "supplement":
         # Values the supplement states (B.3-B.5, A.1). Where it is silent we take the authors'
         # code value (SPEC §6): LSGAN c = 1, fixed policy std and on-policy replay states in the
@@ -98,6 +131,8 @@ def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base["trpo.batch_unit"] == "episodes"
+    if env in ANT_ENVS and scale in ("quick", "smoke"):
+        return ant_scale_values(scale, episodes)
     if scale == "paper":
         return {"run.outer_iterations": 100 if env == "point-nd" else 300}
     if scale == "quick":
@@ -128,6 +163,26 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
 
 
+def ant_scale_values(scale: str, episodes: bool) -> dict[str, Any]:
+    """Budgets of the Ant tasks at the reduced scales (``paper`` is the same as for every task).
+
+    ``quick``: TRPO batches of 20 000 steps instead of the code's 100 000 (the supplement's 100
+    episodes are kept: fewer leave most goals attempted once, unlabelled), 40 outer iterations,
+    100 GAN iterations; measured times in the README. ``smoke``: 100-step episodes, tiny batches.
+    """
+    if scale == "quick":
+        return {"run.outer_iterations": 40, "trpo.batch_size": 100 if episodes else 20000,
+                "goals.gan_iterations": 100, "goals.pretrain_iterations": 100, "goals.init_states": 5000,
+                "run.checkpoint_every": 5}
+    return {"run.outer_iterations": 3, "trpo.inner_iterations": 2, "trpo.batch_size": 8 if episodes else 1500,
+            "env.horizon": 100, "env.eval_horizon": 100,
+            "goals.n_new_goals": 20, "goals.n_old_goals": 10, "goals.gan_iterations": 20,
+            "goals.pretrain_iterations": 20, "goals.init_states": 500, "goals.replay_on_policy": 200,
+            "eval.cell_resolution": 1, "eval.n_goals": 16, "eval.n_rollouts": 1, "run.checkpoint_every": 1,
+            "oracle.candidates": 20, "oracle.keep": 5, "oracle.max_rounds": 2,
+            "sagg.n_goals": 30, "sagg.gmax": 10, "sagg.zeta": 10, "selfplay.n_goals": 20}
+
+
 def build_config(
     env: str = "point-maze",
     method: str = "goal-gan",
@@ -147,8 +202,8 @@ def build_config(
         raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
     if dim is not None and env != "point-nd":
         raise ConfigError(f"--dim is only for env point-nd (got env {env!r}); drop --dim")
-    if maze_file is not None and env != "maze":
-        raise ConfigError(f"--maze-file is only for env 'maze' (got env {env!r}); use --env maze")
+    if maze_file is not None and env not in ("maze", "ant-maze"):
+        raise ConfigError(f"--maze-file is only for envs 'maze' and 'ant-maze' (got env {env!r}); use --env maze")
     values = profile_values(profile, env)
     values.update(method_values(method, profile, env))
     values.update(scale_values(scale, env, values))

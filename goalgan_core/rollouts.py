@@ -33,7 +33,7 @@ class Episodes(NamedTuple):
 class Batch(NamedTuple):
     """Steps of complete episodes in (time, slot) layout."""
 
-    inputs: np.ndarray  # (T, K, obs_dim + goal_dim): policy inputs (observation, goal)
+    inputs: np.ndarray  # (T, K, task.policy_input_dim): policy inputs (observation, goal)
     actions: np.ndarray  # (T, K, action_dim): raw (unclipped) policy samples
     rewards: np.ndarray  # (T, K): sparse success reward
     dones: np.ndarray  # (T, K): last step of an episode
@@ -138,7 +138,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
 
     start(np.arange(n_slots))
     while active.any():
-        inputs = np.concatenate([task.observe(state), goal], axis=1)
+        inputs = task.policy_input(state, goal)
         action = act(inputs, None if deterministic else rng)
         state, alive = task.step_batch(state, action if stop is None else action[:, :task.action_dim])
         achieved = task.achieved_goal(state)

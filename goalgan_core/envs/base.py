@@ -51,6 +51,16 @@ class GoalTask(ABC):
     def test_goals(self) -> np.ndarray:
         """The fixed set of feasible goals over which coverage is measured."""
 
+    @property
+    def policy_input_dim(self) -> int:
+        """Width of the policy input ``policy_input`` builds."""
+        return self.obs_dim + self.goal_dim
+
+    def policy_input(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """What the policy sees: the observation with the goal appended (tasks may add
+        goal-relative features, e.g. the Ant's vector to the goal)."""
+        return np.concatenate([self.observe(state), goal], axis=1)
+
     def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         """Success indicator: within epsilon of a *feasible* goal (SPEC §1.9 only_feasible)."""
         desired = np.asarray(desired, dtype=np.float64)

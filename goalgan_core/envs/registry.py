@@ -6,6 +6,8 @@ Registered ids (single env with Dict observations; ``gymnasium.make_vec`` gives 
 * ``goalgan/MultiPathMaze-v0``  point mass in the multi-path maze (SPEC §3.5 placeholder layout)
 * ``goalgan/Maze-v0``           point mass in a user maze: ``gymnasium.make(..., maze_file=F)``
 * ``goalgan/PointND-v0``        N-dim point mass (SPEC §3.6): ``gymnasium.make(..., dim=N)``
+* ``goalgan/FreeAnt-v0``        MuJoCo Ant on an open plane, goals in [-5, 5]^2 (SPEC §3.2)
+* ``goalgan/AntMaze-v0``        MuJoCo Ant in the U-maze (SPEC §3.3), or ``maze_file=F``
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import math
 import gymnasium
 import numpy as np
 
-from goalgan_core.config import EnvConfig, EvalConfig
+from goalgan_core.config import ANT_ENVS, EnvConfig, EvalConfig
+from goalgan_core.envs.base import GoalTask
 from goalgan_core.envs.maps import MULTI_PATH_MAZE, U_MAZE
 from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
 from goalgan_core.envs.point_mass import PointMassTask
@@ -35,17 +38,37 @@ def ndim_epsilon(dim: int) -> float:
     return 0.3 * math.sqrt(dim / 2)
 
 
+FREE_ANT_HALF_WIDTH = 5.0
+"""Free Ant goal box [-5, 5]^2, all of it feasible (SPEC §3.2)."""
+
+ANT_EPSILON = {"free-ant": 0.5, "ant-maze": 1.0}
+"""Success radius of the Ant tasks in metres (authors' terminal_eps, SPEC §1.9)."""
+
+
 def load_maze(env: EnvConfig) -> Maze:
-    if env.name == "point-maze":
+    if env.name in ("point-maze", "ant-maze") and env.maze_file is None:
         return parse_maze(U_MAZE, source="u_maze")
     if env.name == "multi-path-maze":
         return parse_maze(MULTI_PATH_MAZE, source="multi_path_maze")
     return load_maze_file(env.maze_file)
 
 
-def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> PointMassTask:
+def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
     """Build the batched task an ``EnvConfig`` describes."""
     evaluation = evaluation or EvalConfig()
+    if env.name in ANT_ENVS:
+        from goalgan_core.envs.ant import AntTask  # imports mujoco; point-mass runs do not need it
+
+        ant = dict(epsilon=env.epsilon or ANT_EPSILON[env.name], horizon=env.horizon, eval_horizon=env.eval_horizon,
+                   obs_extras=env.obs_extras, eval_cell_resolution=evaluation.cell_resolution,
+                   eval_grid=max(1, math.isqrt(evaluation.n_goals)),
+                   threads=env.physics_threads)
+        if env.name == "free-ant":
+            half = FREE_ANT_HALF_WIDTH * np.ones(2)
+            return AntTask(name="free-ant", goal_low=-half, goal_high=half, **ant)
+        maze = load_maze(env)
+        return AntTask(name="ant-maze" if env.maze_file is None else f"ant-{maze.name}", goal_low=maze.low,
+                       goal_high=maze.high, maze=maze, **ant)
     common = dict(horizon=env.horizon, eval_horizon=env.eval_horizon, accel_max=env.accel_max,
                   v_max=env.v_max, eval_cell_resolution=evaluation.cell_resolution,
                   eval_n_goals=evaluation.n_goals)
@@ -67,6 +90,8 @@ ENV_IDS = {
     "goalgan/MultiPathMaze-v0": "multi-path-maze",
     "goalgan/Maze-v0": "maze",
     "goalgan/PointND-v0": "point-nd",
+    "goalgan/FreeAnt-v0": "free-ant",
+    "goalgan/AntMaze-v0": "ant-maze",
 }
 
 
@@ -79,6 +104,6 @@ def register_envs() -> None:
             id=env_id,
             entry_point="goalgan_core.envs.gym_env:GoalGANEnv",
             vector_entry_point="goalgan_core.envs.gym_env:GoalGANVectorEnv",
-            max_episode_steps=EnvConfig().horizon,
-            kwargs={"name": name},
+            max_episode_steps=500 if name in ANT_ENVS else EnvConfig().horizon,
+            kwargs={"name": name, **({"horizon": 500, "eval_horizon": 400} if name in ANT_ENVS else {})},
         )

@@ -55,7 +55,7 @@ class SelfPlayGoals(GoalGenerator):
         task = context.task
         # Alice's input is her observation and a zero goal slot (she has no goal; the code feeds
         # her the wrapped env's stale goal); her output has the STOP component last.
-        self.alice = GaussianMLPPolicy(task.obs_dim + task.goal_dim, task.action_dim + 1, self.cfg.alice_hidden,
+        self.alice = GaussianMLPPolicy(task.policy_input_dim, task.action_dim + 1, self.cfg.alice_hidden,
                                        self.cfg.alice_init_std, learn_std=True)
 
     def _stop(self, action: np.ndarray) -> np.ndarray:
