@@ -58,9 +58,6 @@ class EnvConfig:
     obs_extras: str = "rllab"
     """Ant policy input: 'rllab' = observation + goal (Free Ant: + CoM x, y, the code's
     append_transformed_obs); 'supplement' = observation + goal + vector CoM->goal + distance (B.1)."""
-    physics_threads: int = 0
-    """Threads stepping the Ant's physics (0 = the cores available, at most 8). Speed only:
-    results do not depend on it."""
 
     def __post_init__(self) -> None:
         _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
@@ -71,7 +68,6 @@ class EnvConfig:
                f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {self.name!r})")
         _check(self.obs_extras in ("rllab", "supplement"),
                f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")
-        _check(self.physics_threads >= 0, f"env.physics_threads={self.physics_threads} must be >= 0 (0 = auto)")
         _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")
         _check(self.eval_horizon >= 1, f"env.eval_horizon={self.eval_horizon} must be >= 1")
         _check(self.accel_max > 0, f"env.accel_max={self.accel_max} must be > 0")

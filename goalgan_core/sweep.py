@@ -37,7 +37,8 @@ from goalgan_core.results import RunStore, atomic_write_bytes
 
 EXECUTORS = ("local", "ray")
 
-SECONDS_PER_ITERATION = {"point-maze": 6.0, "multi-path-maze": 6.0, "maze": 6.0, "point-nd": 2.3}
+SECONDS_PER_ITERATION = {"point-maze": 6.0, "multi-path-maze": 6.0, "maze": 6.0, "point-nd": 2.3,
+                         "free-ant": 30.0, "ant-maze": 30.0}
 """Fallback projection for --dry-run when the output directory holds no finished run of a task:
 seconds per outer iteration measured on the 2-core development machine (quick scale, code
 profile, one run per core; supplement-profile maze runs take about 5 s)."""
@@ -212,6 +213,19 @@ def _add_budget(out: Path, cpu_s: float, wall_s: float) -> None:
 
 
 # ---------------------------------------------------------------------- executors
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _share_cores(threads: int) -> None:
+    """Worker start-up: runs side by side split the cores, so each steps its Ant physics on
+    ``threads`` threads (unless the user set GOALGAN_PHYSICS_THREADS); speed only."""
+    os.environ.setdefault("GOALGAN_PHYSICS_THREADS", str(threads))
+
+
 class LocalExecutor:
     """A process pool sized to the cores; each run in a fresh (spawned) process."""
 
@@ -220,7 +234,8 @@ class LocalExecutor:
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-                                        max_tasks_per_child=1)
+                                        max_tasks_per_child=1, initializer=_share_cores,
+                                        initargs=(max(1, _cores() // jobs),))
 
     def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
         return self.pool.submit(execute_run, spec, scale, profile, root, overrides)
@@ -256,7 +271,8 @@ class RayExecutor:
                 ray.init(address=address, log_to_driver=False)
             else:
                 ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        self.remote = ray.remote(num_cpus=1, max_retries=0,
+                                 runtime_env={"env_vars": {"GOALGAN_PHYSICS_THREADS": "1"}})(execute_run)
 
     def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
         return self.remote.remote(spec, scale, profile, root, overrides)

@@ -166,8 +166,18 @@ class _Physics:
         return com
 
 
+PHYSICS_THREADS_VAR = "GOALGAN_PHYSICS_THREADS"
+"""Environment variable setting the physics threads of a process (``goalgan sweep`` sets it to
+cores / jobs). Speed only: results do not depend on it, so it is not part of the config."""
+
+
 def default_threads() -> int:
-    """Physics threads: the cores this process may use (at most 8)."""
+    """Physics threads: $GOALGAN_PHYSICS_THREADS, else the cores this process may use (at most 8)."""
+    value = os.environ.get(PHYSICS_THREADS_VAR, "").strip()
+    if value:
+        if not value.isdigit() or int(value) < 1:
+            raise ValueError(f"{PHYSICS_THREADS_VAR}={value!r} must be a positive integer")
+        return int(value)
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
