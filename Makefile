@@ -27,6 +27,7 @@ bench: venv
 	EXTRAS=bench bash scripts/setup_venv.sh
 	$(VENV)/bin/python benchmarks/run.py
 	$(VENV)/bin/python benchmarks/sweep.py
+	$(VENV)/bin/python benchmarks/ant.py
 
 clean-venv:
 	rm -rf $(VENV)

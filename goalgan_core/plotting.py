@@ -93,6 +93,35 @@ def draw_walls(ax, maze) -> None:
     ax.set_aspect("equal")
 
 
+def draw_ant_task(ax, task, goal=None, title: str | None = None) -> str:
+    """The Ant task in a panel: a MuJoCo offscreen render when OpenGL is available, otherwise its
+    geometry drawn from the model (walls, goal box, the ant's torso and legs seen from above).
+    Returns how it was drawn, for the caption."""
+    from goalgan_core.envs.ant import render
+
+    try:
+        ax.imshow(render(task, goal=goal))
+        ax.set_axis_off()
+        how = "MuJoCo offscreen render (mujoco.Renderer)"
+    except RuntimeError as err:
+        if task.maze is not None:
+            draw_walls(ax, task.maze)
+        ax.add_patch(plt.Rectangle(task.goal_low, *(task.goal_high - task.goal_low), fill=False, linestyle="--",
+                                   color="0.4", linewidth=1))
+        for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):  # hip + thigh + shin reach 0.8 m per axis
+            ax.plot([0, 0.8 * sx], [0, 0.8 * sy], color="#c8a070", linewidth=2.5, solid_capstyle="round")
+        ax.add_patch(plt.Circle((0, 0), 0.25, color="#c8a070"))
+        if goal is not None:
+            ax.scatter([goal[0]], [goal[1]], color="#d03030", s=30, zorder=3)
+        ax.set_xlim(task.goal_low[0] - 0.5, task.goal_high[0] + 0.5)
+        ax.set_ylim(task.goal_low[1] - 0.5, task.goal_high[1] + 0.5)
+        ax.set_aspect("equal")
+        how = f"drawn from the model geometry ({err})"
+    if title:
+        ax.set_title(title, fontsize=9)
+    return how
+
+
 def goal_categories(mean_return: np.ndarray, labelled: np.ndarray, goid: np.ndarray, r_max: float) -> np.ndarray:
     """'high' / 'goid' / 'low' / 'unlabelled' per goal, the paper's colour convention."""
     cat = np.where(goid, "goid", np.where(mean_return > r_max, "high", "low"))

@@ -197,3 +197,30 @@ def test_ant_maze_from_a_user_maze_file(tmp_path):
     assert task.name == "ant-corridor"
     assert len(task.test_goals()) == 12 and task.is_feasible(np.array([[6.0, 0.0]]))[0]
     assert not task.is_feasible(np.array([[0.0, 3.0]]))[0]
+
+
+def test_ant_panel_falls_back_to_the_model_geometry_without_opengl(ant_maze, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from goalgan_core import plotting
+    from goalgan_core.envs import ant
+
+    def no_gl(*args, **kwargs):
+        raise RuntimeError("offscreen rendering unavailable (test)")
+
+    monkeypatch.setattr(ant, "render", no_gl)
+    fig, ax = plt.subplots()
+    how = plotting.draw_ant_task(ax, ant_maze, goal=(0.0, 4.0))
+    assert how.startswith("drawn from the model geometry") and "unavailable (test)" in how
+    assert len(ax.patches) >= 18  # the maze's wall cells, the goal box and the torso
+    plt.close(fig)
+
+
+def test_registered_ant_envs_make_vectors(tmp_path):
+    import gymnasium
+
+    env = gymnasium.make_vec("goalgan/AntMaze-v0", num_envs=3)
+    obs, _ = env.reset(seed=0, options={"goal": [[0.0, 4.0]] * 3})
+    assert obs["observation"].shape == (3, 41) and obs["desired_goal"].shape == (3, 2)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert reward.shape == (3,) and info["is_success"].shape == (3,)

@@ -31,12 +31,13 @@ from __future__ import annotations
 import os
 import weakref
 
-import mujoco
-import mujoco.rollout
-import numpy as np
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering (renders only); set it to override
+import mujoco  # noqa: E402
+import mujoco.rollout  # noqa: E402
+import numpy as np  # noqa: E402
 
-from goalgan_core.envs.base import GoalTask
-from goalgan_core.envs.maze import Maze
+from goalgan_core.envs.base import GoalTask  # noqa: E402
+from goalgan_core.envs.maze import Maze  # noqa: E402
 
 TIMESTEP = 0.02
 """Simulation step (s); one env step is one RK4 step, so 500 steps are 10 s (SPEC §3.1)."""
@@ -297,6 +298,31 @@ class AntTask(GoalTask):
         centres = self.maze.free_cell_centres()
         half = self.maze.cell_size / 2
         return centres[rng.integers(len(centres), size=n)] + rng.uniform(-half, half, size=(n, 2))
+
+
+def render(task: AntTask, state: np.ndarray | None = None, goal: np.ndarray | None = None, size: int = 480,
+           distance: float | None = None, elevation: float = -55.0) -> np.ndarray:
+    """An offscreen RGB image (size x size x 3) of the task: the ant at ``state`` (one row; default
+    the reset pose) and the goal marker at ``goal``. Needs an OpenGL context (MUJOCO_GL=egl on a
+    headless machine); raises RuntimeError naming the cause when there is none."""
+    data = mujoco.MjData(task.model)
+    row = task.reset_batch(1, None)[0] if state is None else np.asarray(state)
+    data.qpos[:] = task.qpos(row[None])[0]
+    if goal is not None:
+        data.mocap_pos[0, :2] = goal
+    mujoco.mj_forward(task.model, data)
+    camera = mujoco.MjvCamera()
+    centre = (task.goal_low + task.goal_high) / 2 if task.maze is not None else np.zeros(2)
+    camera.lookat[:] = [centre[0], centre[1], 0.0]
+    camera.distance = distance or (1.35 * float(np.max(task.goal_high - task.goal_low)) if task.maze is not None else 6.0)
+    camera.elevation, camera.azimuth = elevation, 90.0
+    try:
+        with mujoco.Renderer(task.model, size, size) as renderer:
+            renderer.update_scene(data, camera)
+            return renderer.render().copy()
+    except Exception as err:  # no GL context: mujoco raises several types
+        raise RuntimeError(f"offscreen rendering unavailable (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
+                           f"{type(err).__name__}: {err}") from None
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
