@@ -40,7 +40,21 @@ SCALES = ("smoke", "quick", "paper")
 DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
 """Seeds a figure uses when its ``seeds`` parameter is None."""
 
-ANT_MISSING = "Ant tasks are not built yet (goalgan issue 3): no Ant runs exist, nothing is drawn for them"
+ANT_SEEDS = {"smoke": [0], "quick": [0], "paper": [0, 1, 2, 3, 4]}
+"""Seeds of the Ant runs a figure uses when its ``ant_seeds`` parameter is None: an Ant run at the
+quick scale takes 15-25 min here (README), so the quick figures use one seed."""
+
+ANT_METHODS = ("goal-gan", "uniform")
+"""Methods run on the Ant tasks by the figures (the other baselines are compute-bound here)."""
+
+ANT_MISSING = ("Ant runs of this method are not computed by the figures (compute-bound on 2 cores: "
+               "the Ant figures run Goal GAN and uniform sampling only; see README)")
+
+
+def default_ant_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
+    if scale not in SCALES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    return list(seeds) if seeds is not None else list(ANT_SEEDS[scale])
 
 
 def repo_root() -> Path:

@@ -204,13 +204,19 @@ def unavailable_panel(ax, text: str) -> None:
 
 def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: bool = False):
     """Training goals (top row: green high reward, blue GOID, red low reward) and coverage maps
-    (bottom row) of one maze run (a ``results.RunStore``) at the given iterations. ``gan_only``
-    keeps the generator's samples (the first ``goals.n_new_goals`` of each list), not the replay's."""
-    from goalgan_core.envs.registry import load_maze
+    (bottom row) of one 2-D run (a ``results.RunStore``: a maze or Free Ant) at the given
+    iterations. ``gan_only`` keeps the generator's samples (the first ``goals.n_new_goals`` of each
+    list), not the replay's."""
+    from goalgan_core.envs.registry import make_task
 
     cfg = store.read_config()
-    maze = load_maze(cfg.env)
-    cell = maze.cell_size / cfg.eval.cell_resolution
+    task = make_task(cfg.env, cfg.eval)
+    maze = task.maze
+    if maze is not None:
+        cell = maze.cell_size / cfg.eval.cell_resolution
+    else:  # a regular grid over the goal box (Free Ant): its spacing
+        goals = task.test_goals()
+        cell = float(np.min(np.diff(np.unique(goals[:, 0])))) if len(goals) > 1 else 1.0
     fig, axes = plt.subplots(2, len(iterations), figsize=(3.3 * len(iterations), 6.6), squeeze=False)
     for col, it in enumerate(iterations):
         g = store.read_arrays("goals", it)
@@ -221,6 +227,11 @@ def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: b
         c = store.read_arrays("coverage", it)
         plot_coverage_map(c["test_goals"], c["success_rate"], cell, maze, ax=axes[1, col],
                           title=f"Iteration {it}: coverage = {c['success_rate'].mean():.2f}")
+        if maze is None:
+            for ax in axes[:, col]:
+                ax.set_xlim(task.goal_low[0], task.goal_high[0])
+                ax.set_ylim(task.goal_low[1], task.goal_high[1])
+                ax.set_aspect("equal")
     axes[0, 0].legend(loc="upper left", fontsize=6, markerscale=1.5)
     fig.suptitle(title, fontsize=10)
     return fig
