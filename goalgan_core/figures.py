@@ -149,21 +149,29 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         except Exception as err:  # report every failing notebook at the end
             failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
             log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
-    write_reports(results_dir, scale, figure_dir, log)
+    write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
 
 
-def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print) -> None:
+def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, merge: bool = False) -> None:
     """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
-    of every finished run at this scale, per profile)."""
-    from goalgan_core.reproduction import reproduction_markdown, scan_runs
-    from goalgan_core.study import summary_markdown
+    of every finished run at this scale, per profile). ``merge`` (``--only``): rows whose runs
+    are not in the results tree are kept from the existing files instead of becoming 'no runs'."""
+    from goalgan_core.reproduction import merge_reports, reproduction_markdown, scan_runs
+    from goalgan_core.study import merge_summaries, summary_markdown
 
-    atomic_write_bytes(figure_dir / "REPRODUCTION.md", reproduction_markdown(results_dir, scale).encode())
+    report = reproduction_markdown(results_dir, scale)
     parts = []
     for profile in ("code", "supplement"):
         metrics = scan_runs(results_dir, scale, profile)
         if not metrics.empty:
             parts.append(summary_markdown(metrics, scale, profile))
-    atomic_write_bytes(figure_dir / "SUMMARY.md", "\n".join(parts or ["# No finished runs\n"]).encode())
+    summary = "\n".join(parts or ["# No finished runs\n"])
+    old_report, old_summary = figure_dir / "REPRODUCTION.md", figure_dir / "SUMMARY.md"
+    if merge and old_report.exists():
+        report = merge_reports(old_report.read_text(), report)
+    if merge and old_summary.exists():
+        summary = merge_summaries(old_summary.read_text(), summary if parts else "")
+    atomic_write_bytes(old_report, report.encode())
+    atomic_write_bytes(old_summary, summary.encode())
     log(f"wrote {figure_dir / 'REPRODUCTION.md'} and {figure_dir / 'SUMMARY.md'}")

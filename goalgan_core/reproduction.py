@@ -17,9 +17,6 @@ import pandas as pd
 
 from goalgan_core.stats import bootstrap_ci
 
-POINT_MASS_ENVS = ("point-maze", "multi-path-maze", "point-nd")
-
-
 def paper_targets() -> pd.DataFrame:
     """The acceptance table as a DataFrame (one row per check and dimension)."""
     with resources.files("goalgan_core").joinpath("data/paper_targets.csv").open() as handle:
@@ -55,9 +52,13 @@ def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
 
 def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
     """Our value for one target row: text for the table and the mean (None if not measurable)."""
+    if row["method"] == "ordering" or pd.isna(row["target"]):
+        return "not computed by the report (compare the curves in fig02)", None
     if metrics.empty:
         return "no runs", None
-    sub = metrics[(metrics["env"] == row["env"]) & (metrics["method"] == row["method"])]
+    sub = metrics[metrics["env"] == row["env"]]
+    if row["method"] != "all":  # 'all': every method's runs (initial coverage)
+        sub = sub[sub["method"] == row["method"]]
     if pd.notna(row["dim"]):
         sub = sub[sub["dim"] == int(row["dim"])]
     if sub.empty:
@@ -65,6 +66,15 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
     if row["check"] == "M1":  # every seed reaches coverage 1.0 at some iteration
         best = sub.groupby("seed")["coverage"].max()
         return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)}", float(best.min())
+    if "|" in str(row["iteration"]):  # single-seed snapshots: the first seed at each iteration
+        run = sub[sub["seed"] == sub["seed"].min()]
+        parts = []
+        for wanted in (int(i) for i in str(row["iteration"]).split("|")):
+            at = run[run["outer_iteration"] <= wanted]
+            it = int(at["outer_iteration"].max())
+            parts.append(f"{float(at.loc[at['outer_iteration'].idxmax(), 'coverage']):.2f}"
+                         + ("" if it == wanted else f" (iter {it})"))
+        return f"seed {int(run['seed'].iloc[0])}: " + " / ".join(parts), None
     wanted = int(row["iteration"])
     finals = []
     for _, run in sub.groupby("seed"):
@@ -92,11 +102,8 @@ def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = (
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- |" * len(profiles)]
     for _, row in targets.iterrows():
         cells = []
-        simple = row["env"] in POINT_MASS_ENVS and row["check"] != "M1" and "|" not in str(row["iteration"])
+        simple = row["check"] != "M1" and "|" not in str(row["iteration"])
         for p in profiles:
-            if row["env"] not in POINT_MASS_ENVS:
-                cells += ["not run: Ant tasks not built yet (issue 3)", "-"]
-                continue
             text, mean = _measure(runs[p], row)
             ok = "-"
             if mean is not None and simple and pd.notna(row["tolerance"]):
@@ -108,6 +115,31 @@ def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = (
         iteration = row["iteration"] if isinstance(row["iteration"], str) else ""
         target = row["target"] if isinstance(row["target"], str) else row["what"]
         tol = "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"
-        head_cells = [row["check"], row["env"], row["method"], dim, iteration, target, tol]
+        head_cells = [row["check"], row["env"], row["method"], dim, iteration.replace("|", " / "),
+                      str(target).replace("|", " / "), tol]  # a bare '|' would split the cell
         lines.append("| " + " | ".join(head_cells + cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def merge_reports(old: str, new: str) -> str:
+    """Table rows of ``new`` that found no runs ('no runs' in every measurement cell) replaced by
+    the row with the same key (first column, and N) from ``old`` where that one holds a
+    measurement: a partial results tree (e.g. ``goalgan figures --only``) updates the rows it has
+    runs for and keeps the others' earlier values."""
+    def key(line: str) -> tuple[str, ...]:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        return (cells[0], cells[3]) if len(cells) > 3 else (cells[0],)
+
+    def measured(line: str) -> list[str]:
+        return [c.strip() for c in line.strip().strip("|").split("|")][7::2]
+
+    previous = {key(line): line for line in old.splitlines() if line.startswith("| ") and "---" not in line
+                and any(c != "no runs" and not c.startswith("not ") for c in measured(line))}
+    out = []
+    for line in new.splitlines():
+        if line.startswith("| ") and "---" not in line and "no runs" in line:
+            cells = measured(line)
+            if cells and all(c == "no runs" for c in cells) and key(line) in previous:
+                line = previous[key(line)]
+        out.append(line)
+    return "\n".join(out) + "\n"

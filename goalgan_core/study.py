@@ -140,6 +140,33 @@ def summary_markdown(metrics: pd.DataFrame, scale: str, profile: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def merge_summaries(old: str, new: str) -> str:
+    """``new`` SUMMARY.md sections with the rows (task, method) of ``old`` that ``new`` lacks kept:
+    a partial results tree (``goalgan figures --only``) adds or updates its runs' rows only."""
+    def sections(text: str) -> dict[str, tuple[list[str], dict[tuple[str, str], str]]]:
+        out: dict[str, tuple[list[str], dict[tuple[str, str], str]]] = {}
+        head = None
+        for line in text.splitlines():
+            if line.startswith("# Final coverage"):
+                head = line
+                out[head] = ([line], {})
+            elif head is not None:
+                cells = [c.strip() for c in line.strip("|").split("|")]
+                if line.startswith("| ") and "---" not in line and cells[0] != "task":
+                    out[head][1][(cells[0], cells[1])] = line
+                else:
+                    out[head][0].append(line)
+        return out
+
+    before, after = sections(old), sections(new)
+    parts = []
+    for head in list(before) + [h for h in after if h not in before]:
+        preamble, rows = after.get(head, before[head])
+        merged = {**before.get(head, ([], {}))[1], **rows}
+        parts.append("\n".join([*preamble, *(merged[k] for k in sorted(merged))]) + "\n")
+    return "\n".join(parts)
+
+
 def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:
     runs = frame[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
     return {"figure": what, "scale": scale, "profile": profile, "statistic": ci,

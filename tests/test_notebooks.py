@@ -67,3 +67,22 @@ def test_unknown_figure_name_is_a_one_line_error(capsys, tmp_path):
     code = main(["figures", "--only", "fig99", "--results", str(tmp_path / "r"), "--figures", str(tmp_path / "f")])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "'fig99' is not a figure" in err and "\n" not in err
+
+
+def test_partial_reports_keep_the_rows_they_have_no_runs_for():
+    from goalgan_core.reproduction import merge_reports
+    from goalgan_core.study import merge_summaries
+
+    head = "| check | env | method | N | iteration | paper | tol | ours, supplement profile | ok? | ours, code profile | ok? |"
+    old = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | 0.50 (3 seeds) | no | no runs | - |",
+                     "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | 0.98 (3 seeds) | yes | 0.99 (3 seeds) | yes |"])
+    new = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | no runs | - | no runs | - |",
+                     "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | no runs | - | 0.97 (5 seeds) | yes |"])
+    merged = merge_reports(old, new).splitlines()
+    assert merged[1] == old.splitlines()[1]  # nothing measured now: the old row stays
+    assert merged[2] == new.splitlines()[2]  # measured now (one profile): the new row
+    section = "# Final coverage of every run (quick scale, code profile)\n\n| task | method | x |\n| --- | --- | --- |\n"
+    old_summary = section + "| point-maze | goal-gan | 1 |\n| point-maze | uniform | 2 |\n"
+    new_summary = section + "| free-ant | goal-gan | 3 |\n| point-maze | uniform | 4 |\n"
+    rows = [line for line in merge_summaries(old_summary, new_summary).splitlines() if line.startswith("| ")]
+    assert rows[2:] == ["| free-ant | goal-gan | 3 |", "| point-maze | goal-gan | 1 |", "| point-maze | uniform | 4 |"]

@@ -48,4 +48,5 @@ def test_reproduction_report_from_real_runs(tmp_path):
     uniform = final[final["method"] == "uniform"]["coverage"].iloc[0]
     assert f"{uniform:.2f} [" in rows["N4", "uniform", "2"] and "at iter 4" in rows["N4", "uniform", "2"]
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
-    assert "not run: Ant tasks" in next(line for line in report.splitlines() if line.startswith("| A1 "))
+    assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
+    assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))
