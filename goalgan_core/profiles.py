@@ -167,11 +167,14 @@ def ant_scale_values(scale: str, episodes: bool) -> dict[str, Any]:
     """Budgets of the Ant tasks at the reduced scales (``paper`` is the same as for every task).
 
     ``quick``: TRPO batches of 20 000 steps instead of the code's 100 000 (the supplement's 100
-    episodes are kept: fewer leave most goals attempted once, unlabelled), 40 outer iterations,
-    100 GAN iterations; measured times in the README. ``smoke``: 100-step episodes, tiny batches.
+    episodes are kept), and 60 GAN + 30 replay goals per outer iteration instead of 200 + 100, so
+    that the ~250 episodes of an outer iteration still attempt each goal about 3 times (with 300
+    goals most were attempted once and stayed unlabelled: measured, README); 40 outer iterations,
+    100 GAN iterations. ``smoke``: 100-step episodes, tiny batches.
     """
     if scale == "quick":
         return {"run.outer_iterations": 40, "trpo.batch_size": 100 if episodes else 20000,
+                "goals.n_new_goals": 60, "goals.n_old_goals": 30,
                 "goals.gan_iterations": 100, "goals.pretrain_iterations": 100, "goals.init_states": 5000,
                 "run.checkpoint_every": 5}
     return {"run.outer_iterations": 3, "trpo.inner_iterations": 2, "trpo.batch_size": 8 if episodes else 1500,

@@ -38,7 +38,7 @@ from goalgan_core.results import RunStore, atomic_write_bytes
 EXECUTORS = ("local", "ray")
 
 SECONDS_PER_ITERATION = {"point-maze": 6.0, "multi-path-maze": 6.0, "maze": 6.0, "point-nd": 2.3,
-                         "free-ant": 30.0, "ant-maze": 30.0}
+                         "free-ant": 28.0, "ant-maze": 42.0}
 """Fallback projection for --dry-run when the output directory holds no finished run of a task:
 seconds per outer iteration measured on the 2-core development machine (quick scale, code
 profile, one run per core; supplement-profile maze runs take about 5 s)."""
