@@ -111,10 +111,9 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
                        dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
-    if cfg.env.maze_file is not None:
-        from goalgan_core.envs.registry import make_task
+    from goalgan_core.envs.registry import make_task
 
-        make_task(cfg.env, cfg.eval)  # parse the maze file before creating the run directory
+    make_task(cfg.env, cfg.eval)  # a bad maze file or env setting fails before the run directory exists
     metrics = run_experiment(cfg, args.out, resume=args.resume, progress=not args.no_progress)
     last = metrics.iloc[-1]
     print(f"{args.out}: {int(last['outer_iteration'])} outer iterations, coverage {last['coverage']:.3f}, "

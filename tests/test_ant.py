@@ -224,3 +224,11 @@ def test_registered_ant_envs_make_vectors(tmp_path):
     assert obs["observation"].shape == (3, 41) and obs["desired_goal"].shape == (3, 2)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     assert reward.shape == (3,) and info["is_success"].shape == (3,)
+
+
+def test_bad_physics_threads_variable_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("GOALGAN_PHYSICS_THREADS", "two")
+    assert main(["run", "--env", "free-ant", "--scale", "smoke", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "GOALGAN_PHYSICS_THREADS='two'" in err and "\n" not in err
+    assert not (tmp_path / "r").exists()

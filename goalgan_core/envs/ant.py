@@ -38,6 +38,7 @@ import numpy as np  # noqa: E402
 
 from goalgan_core.envs.base import GoalTask  # noqa: E402
 from goalgan_core.envs.maze import Maze  # noqa: E402
+from goalgan_core.errors import ConfigError  # noqa: E402
 
 TIMESTEP = 0.02
 """Simulation step (s); one env step is one RK4 step, so 500 steps are 10 s (SPEC §3.1)."""
@@ -177,7 +178,7 @@ def default_threads() -> int:
     value = os.environ.get(PHYSICS_THREADS_VAR, "").strip()
     if value:
         if not value.isdigit() or int(value) < 1:
-            raise ValueError(f"{PHYSICS_THREADS_VAR}={value!r} must be a positive integer")
+            raise ConfigError(f"{PHYSICS_THREADS_VAR}={value!r} must be a positive integer (or unset: the cores)")
         return int(value)
     try:
         cores = len(os.sched_getaffinity(0))
