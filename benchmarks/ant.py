@@ -4,7 +4,8 @@ Env-steps per second, every number measured in this process:
 
 * ``ours``        Free Ant through ``goalgan_core.rollouts.collect``: 128 episodes side by side,
                   the 64-64 policy in the loop, steps via ``mujoco.rollout`` on a thread pool
-                  (the training path); also with 1 physics thread
+                  (the training path); also with 1 physics thread, and with the rllab contact
+                  forces observed (``env.contact_forces``: a forward pass per episode and step)
 * ``ours_loop``   the alternative we did not choose: the same batch stepped by a Python loop of
                   ``mj_setState`` / ``mj_step`` / ``mj_getState`` over one MjData (policy in the loop)
 * ``gym_ant_v5``  gymnasium's ``Ant-v5`` through ``gymnasium.make``, one env at a time, the same
@@ -46,17 +47,17 @@ SLOTS = 128
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
-def free_ant(threads: int | None = None):
+def free_ant(threads: int | None = None, contact_forces: bool = False):
     if threads is not None:
         os.environ[PHYSICS_THREADS_VAR] = str(threads)
     try:
-        return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400))
+        return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400, contact_forces=contact_forces))
     finally:
         os.environ.pop(PHYSICS_THREADS_VAR, None)
 
 
-def ours(steps: int, threads: int | None = None) -> float:
-    task = free_ant(threads)
+def ours(steps: int, threads: int | None = None, contact_forces: bool = False) -> float:
+    task = free_ant(threads, contact_forces)
     policy = GaussianMLPPolicy(task.policy_input_dim, task.action_dim, HIDDEN)
     rng = np.random.default_rng(0)
     goals = task.sample_goal_box(300, rng)
@@ -158,6 +159,7 @@ def main() -> None:
     rows = {
         "ours": ours(n),
         "ours_1_thread": ours(n, threads=1),
+        "ours_contact_forces": ours(n // 2, contact_forces=True),
         "ours_loop": ours_loop(n // 2),
         "gym_ant_v5": gym_ant_v5(n // 10, with_policy=True),
         "gym_ant_v5_no_policy": gym_ant_v5(n // 10, with_policy=False),
@@ -173,6 +175,7 @@ def main() -> None:
         "ours / gym_ant_v5": rows["ours"] / rows["gym_ant_v5"],
         "ours / gym_ant_v5 (simulated time)": rows["ours"] * 0.02 / (rows["gym_ant_v5"] * 0.05),
         "ours / ours_loop": rows["ours"] / rows["ours_loop"],
+        "ours_contact_forces / gym_ant_v5": rows["ours_contact_forces"] / rows["gym_ant_v5"],
         "ours / raw_mj_step": rows["ours"] / rows["raw_mj_step"],
         "ours / raw_rollout": rows["ours"] / rows["raw_rollout"],
         "ours_1_thread / raw_mj_step": rows["ours_1_thread"] / rows["raw_mj_step"],

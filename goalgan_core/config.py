@@ -58,6 +58,9 @@ class EnvConfig:
     obs_extras: str = "rllab"
     """Ant policy input: 'rllab' = observation + goal (Free Ant: + CoM x, y, the code's
     append_transformed_obs); 'supplement' = observation + goal + vector CoM->goal + distance (B.1)."""
+    contact_forces: bool = False
+    """Ant: also observe the bodies' external contact forces clipped to [-1, 1] (90 values), as the
+    rllab observation does; costs a forward pass per episode and step (see benchmarks/ant.py)."""
 
     def __post_init__(self) -> None:
         _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
@@ -66,6 +69,8 @@ class EnvConfig:
                "env 'maze' needs a maze file; pass --maze-file FILE")
         _check(self.maze_file is None or self.name in ("maze", "ant-maze"),
                f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {self.name!r})")
+        _check(not self.contact_forces or self.name in ANT_ENVS,
+               f"env.contact_forces is only for the Ant tasks (got env {self.name!r})")
         _check(self.obs_extras in ("rllab", "supplement"),
                f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")
         _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")

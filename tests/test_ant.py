@@ -232,3 +232,32 @@ def test_bad_physics_threads_variable_is_a_one_line_error(tmp_path, capsys, monk
     err = capsys.readouterr().err.strip()
     assert "GOALGAN_PHYSICS_THREADS='two'" in err and "\n" not in err
     assert not (tmp_path / "r").exists()
+
+
+def test_contact_forces_are_observed_on_request_and_leave_the_physics_alone(rng):
+    plain = AntTask("free-ant", [-5, -5], [5, 5], 0.5, 500, 400)
+    touch = AntTask("free-ant", [-5, -5], [5, 5], 0.5, 500, 400, contact_forces=True)
+    assert touch.obs_dim == 41 + 6 * 15 == 131 and touch.policy_input_dim == 135  # rllab's 131 + CoM x, y + goal
+    a, b = plain.reset_batch(4, rng), touch.reset_batch(4, rng)
+    for _ in range(40):
+        action = rng.uniform(-1, 1, size=(4, 8))
+        a, _ = plain.step_batch(a, action)
+        b, _ = touch.step_batch(b, action)
+    n = plain._n_state
+    np.testing.assert_array_equal(a[:, :n], b[:, :n])  # same physics
+    np.testing.assert_array_equal(plain.achieved_goal(a), touch.achieved_goal(b))
+    obs = touch.observe(b)
+    np.testing.assert_array_equal(obs[:, :29], plain.observe(a)[:, :29])
+    np.testing.assert_array_equal(obs[:, -12:], plain.observe(a)[:, -12:])
+    assert np.abs(obs[:, 29:29 + 90]).max() <= 1.0
+    rest = touch.reset_batch(1, rng)
+    for _ in range(30):  # no torque: the ant settles onto its feet
+        rest, _ = touch.step_batch(rest, np.zeros((1, 8)))
+    forces = touch.observe(rest)[0, 29:29 + 90].reshape(15, 6)
+    assert (forces[0] == 0).all() and (forces[touch.model.body("goal").id] == 0).all()  # world, marker
+    feet = [touch.model.body(f"foot_{k}").id for k in range(1, 5)]
+    assert (np.abs(forces[feet]).sum(axis=1) > 0).all()
+    cfg = EnvConfig(name="ant-maze", contact_forces=True)
+    assert make_task(cfg).obs_dim == 131
+    with pytest.raises(ConfigError, match="contact_forces"):
+        EnvConfig(name="point-maze", contact_forces=True)

@@ -19,9 +19,13 @@ this with a per-episode ``mj_step`` loop and with gymnasium's ``Ant-v5``.
 
 Observation (41 values): qpos (15: torso position, quaternion, 8 joint angles), qvel (14), the
 torso rotation matrix (9) and the ant's centre of mass (3; ``f(s)`` is its x, y). The rllab
-observation also carries the 90 external contact forces ``cfrc_ext`` clipped to [-1, 1]; MuJoCo's
-batched rollout does not return them, so they are not observed (gymnasium's ``Ant-v5`` leaves
-them out by default too). Policy input (``obs_extras``): ``rllab`` = observation + goal, and for
+observation also carries the external contact forces ``cfrc_ext`` clipped to [-1, 1] (6 per body,
+15 bodies with the world and the marker: 90 values). MuJoCo's batched rollout does not return
+them, so by default they are not observed (gymnasium's ``Ant-v5`` leaves them out by default
+too); ``contact_forces=True`` observes them (131 values as rllab, in its order: qpos, qvel,
+cfrc_ext, rotation, CoM), computed after each step by ``mj_forward`` + ``mj_rnePostConstraint`` at the new state
+with the control just applied (the rllab env read them one step late), at a cost the benchmark
+measures. Policy input (``obs_extras``): ``rllab`` = observation + goal, and for
 Free Ant the CoM x, y once more (the code's ``append_transformed_obs``); ``supplement`` =
 observation + goal + the vector CoM -> goal + its length (supplement B.1).
 """
@@ -156,6 +160,22 @@ class _Physics:
                           state=out, sensordata=sens, chunk_size=chunk)
         return out[:, 0]
 
+    def contacts_and_com(self, state: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
+        """Per row: external contact forces clipped to [-1, 1] (6 per body) and the ant's centre of
+        mass, from ``mj_forward`` + ``mj_rnePostConstraint`` at the state with its control."""
+        d, m = self.kin_data, self.model
+        out = np.empty((len(state), 6 * m.nbody + 3))
+        for i in range(len(state)):
+            mujoco.mj_setState(m, d, state[i], _STATE_SPEC)
+            d.qacc_warmstart[:] = 0.0
+            d.ctrl[:] = ctrl[i]
+            mujoco.mj_forward(m, d)
+            mujoco.mj_rnePostConstraint(m, d)
+            out[i, :-3] = d.cfrc_ext.ravel()
+            out[i, -3:] = d.subtree_com[1]
+        np.clip(out[:, :-3], -1.0, 1.0, out=out[:, :-3])
+        return out
+
     def centre_of_mass(self, qpos: np.ndarray) -> np.ndarray:
         """Centre of mass of the ant (the torso's subtree) for each row of qpos."""
         d, m = self.kin_data, self.model
@@ -192,7 +212,8 @@ class AntTask(GoalTask):
 
     def __init__(self, name: str, goal_low: np.ndarray, goal_high: np.ndarray, epsilon: float, horizon: int,
                  eval_horizon: int, maze: Maze | None = None, obs_extras: str = "rllab",
-                 eval_grid: int = 10, eval_cell_resolution: int = 4, threads: int = 0) -> None:
+                 eval_grid: int = 10, eval_cell_resolution: int = 4, threads: int = 0,
+                 contact_forces: bool = False) -> None:
         if obs_extras not in OBS_EXTRAS:
             raise ValueError(f"obs_extras={obs_extras!r}; use one of {', '.join(OBS_EXTRAS)}")
         self.name = name
@@ -207,7 +228,9 @@ class AntTask(GoalTask):
         self.spec = build_spec(maze)
         self.model = self.spec.compile()
         self.nq, self.nv = self.model.nq, self.model.nv
-        self.obs_dim = self.nq + self.nv + 9 + 3
+        self.contact_forces = bool(contact_forces)
+        self.n_contact = 6 * self.model.nbody if self.contact_forces else 0
+        self.obs_dim = self.nq + self.nv + self.n_contact + 9 + 3
         self._physics: _Physics | None = None
         self._initial_row = self._make_initial_row()
 
@@ -227,16 +250,19 @@ class AntTask(GoalTask):
         data = mujoco.MjData(self.model)
         data.qpos[:] = INIT_QPOS
         n_state = mujoco.mj_stateSize(self.model, _STATE_SPEC)
-        row = np.zeros(n_state + 3)
+        row = np.zeros(n_state + self.n_contact + 3)
         mujoco.mj_getState(self.model, data, row[:n_state], _STATE_SPEC)
+        if self.contact_forces:
+            row[n_state:] = self.physics.contacts_and_com(row[None, :n_state], np.zeros((1, self.model.nu)))[0]
+            return row
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_comPos(self.model, data)
-        row[n_state:] = data.subtree_com[1]
+        row[-3:] = data.subtree_com[1]
         return row
 
     @property
     def _n_state(self) -> int:
-        return len(self._initial_row) - 3
+        return len(self._initial_row) - 3 - self.n_contact
 
     def qpos(self, state: np.ndarray) -> np.ndarray:
         return state[:, 1:1 + self.nq]
@@ -252,7 +278,10 @@ class AntTask(GoalTask):
         n_state = self._n_state
         out = np.empty_like(state)
         out[:, :n_state] = self.physics.step(state[:, :n_state], ctrl)
-        out[:, n_state:] = self.physics.centre_of_mass(self.qpos(out))
+        if self.contact_forces:
+            out[:, n_state:] = self.physics.contacts_and_com(out[:, :n_state], ctrl)
+        else:
+            out[:, n_state:] = self.physics.centre_of_mass(self.qpos(out))
         z = out[:, 3]
         alive = (z >= TORSO_Z_RANGE[0]) & (z <= TORSO_Z_RANGE[1])
         return out, alive
@@ -260,7 +289,10 @@ class AntTask(GoalTask):
     # ------------------------------------------------------------------ observation
     def observe(self, state: np.ndarray) -> np.ndarray:
         qpos, qvel = self.qpos(state), self.qvel(state)
-        return np.concatenate([qpos, qvel, quat_to_matrix(qpos[:, 3:7]), state[:, -3:]], axis=1)
+        parts = [qpos, qvel]
+        if self.contact_forces:
+            parts.append(state[:, -3 - self.n_contact:-3])
+        return np.concatenate(parts + [quat_to_matrix(qpos[:, 3:7]), state[:, -3:]], axis=1)
 
     def achieved_goal(self, state: np.ndarray) -> np.ndarray:
         return state[:, -3:-1]

@@ -61,7 +61,7 @@ def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
 
         ant = dict(epsilon=env.epsilon or ANT_EPSILON[env.name], horizon=env.horizon, eval_horizon=env.eval_horizon,
                    obs_extras=env.obs_extras, eval_cell_resolution=evaluation.cell_resolution,
-                   eval_grid=max(1, math.isqrt(evaluation.n_goals)))
+                   eval_grid=max(1, math.isqrt(evaluation.n_goals)), contact_forces=env.contact_forces)
         if env.name == "free-ant":
             half = FREE_ANT_HALF_WIDTH * np.ones(2)
             return AntTask(name="free-ant", goal_low=-half, goal_high=half, **ant)
