@@ -5,7 +5,7 @@ ant's numbers (SPEC §3.1): torso sphere r = 0.25, four legs of capsules r = 0.0
 (+-30 deg) and an ankle hinge (30..70 deg or -70..-30 deg), joint armature 1 and damping 1,
 friction (1, 0.5, 0.5), density 5, 8 motors with ctrlrange +-150, timestep 0.02 s with RK4.
 The authors' goal-marker body (two slide joints, non-colliding, excluded from the observation) is
-left out: it takes no part in the physics. In a maze every wall cell next to a free cell becomes a
+a mocap body here: no degrees of freedom, no part in the physics, drawn in renders. In a maze every wall cell next to a free cell becomes a
 colliding box ``cell_size x cell_size x 1 m`` built from the same ``Maze`` the point mass uses, so
 one maze text describes the task for both agents.
 
@@ -23,10 +23,10 @@ observation also carries the external contact forces ``cfrc_ext`` clipped to [-1
 15 bodies with the world and the marker: 90 values). MuJoCo's batched rollout does not return
 them, so by default they are not observed (gymnasium's ``Ant-v5`` leaves them out by default
 too); ``contact_forces=True`` observes them (131 values as rllab, in its order: qpos, qvel,
-cfrc_ext, rotation, CoM), computed after each step by ``mj_forward`` + ``mj_rnePostConstraint`` at the new state
-with the control just applied (the rllab env read them one step late), at a cost the benchmark
-measures. Policy input (``obs_extras``): ``rllab`` = observation + goal, and for
-Free Ant the CoM x, y once more (the code's ``append_transformed_obs``); ``supplement`` =
+cfrc_ext, rotation, CoM), computed after each step by ``mj_forward`` + ``mj_rnePostConstraint``
+at the new state with the control just applied (the rllab env read them one step late), at a
+cost the benchmark measures. Policy input (``obs_extras``): ``rllab`` = observation + goal, and
+for Free Ant the CoM x, y once more (the code's ``append_transformed_obs``); ``supplement`` =
 observation + goal + the vector CoM -> goal + its length (supplement B.1).
 """
 
