@@ -10,10 +10,12 @@ Env-steps per second, every number measured in this process:
                   ``mj_setState`` / ``mj_step`` / ``mj_getState`` over one MjData (policy in the loop)
 * ``gym_ant_v5``  gymnasium's ``Ant-v5`` through ``gymnasium.make``, one env at a time, the same
                   size policy in the loop (and with random actions: no policy)
-* ``raw_mj_step`` the physics floor on one core: ``mj_step`` on one MjData in a C-speed loop as
-                  close as Python gets (no observation, no policy, no resets)
+* ``raw_mj_step`` the physics floor on one core: ``mj_step`` on one MjData in as tight a Python
+                  loop as it gets (no observation, no policy), 500-step episodes from the reset
+                  pose with the untrained policy's control distribution
 * ``raw_rollout`` the physics floor on every core: ``mujoco.rollout`` of 128 open-loop ants x
-                  100 steps in one call
+                  500 steps in one call, same controls
+``ours`` is the mean of a measurement at the start and one at the end (both are listed).
 
 An env step is one RK4 step of 0.02 s for our ant (SPEC §3.1); Ant-v5 does 5 Euler steps of
 0.01 s per env step, so the table also gives simulated seconds per wall second.
@@ -122,26 +124,36 @@ def gym_ant_v5(steps: int, with_policy: bool) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def raw_mj_step(steps: int) -> float:
+def _random_controls(shape) -> np.ndarray:
+    """Controls as the untrained policy gives them: N(0, 1) clipped to [-1, 1], times 150."""
+    return np.clip(np.random.default_rng(0).normal(size=shape), -1, 1) * CTRL_LIMIT
+
+
+def raw_mj_step(steps: int, horizon: int = 500) -> float:
+    """Episodes of ``horizon`` steps from the reset pose, as the collector's, with ``mj_step``."""
     task = free_ant()
     data = mujoco.MjData(task.model)
-    data.qpos[:] = task.qpos(task.reset_batch(1, None))[0]
-    ctrl = np.random.default_rng(0).uniform(-CTRL_LIMIT, CTRL_LIMIT, size=(steps, task.action_dim))
+    init = task.qpos(task.reset_batch(1, None))[0]
+    ctrl = _random_controls((steps, task.action_dim))
     model, step = task.model, mujoco.mj_step
     start = time.perf_counter()
     for i in range(steps):
+        if i % horizon == 0:
+            mujoco.mj_resetData(model, data)
+            data.qpos[:] = init
         data.ctrl[:] = ctrl[i]
         step(model, data)
     return steps / (time.perf_counter() - start)
 
 
-def raw_rollout(nstep: int = 100) -> float:
+def raw_rollout(nstep: int = 500) -> float:
+    """128 open-loop episodes of ``nstep`` steps in one ``mujoco.rollout`` call on every core."""
     task = free_ant()
     threads = default_threads()
     pool = mujoco.rollout.Rollout(nthread=threads)
     datas = [mujoco.MjData(task.model) for _ in range(threads)]
     state0 = task.reset_batch(SLOTS, None)[:, :mujoco.mj_stateSize(task.model, STATE)]
-    ctrl = np.random.default_rng(0).uniform(-CTRL_LIMIT, CTRL_LIMIT, size=(SLOTS, nstep, task.action_dim))
+    ctrl = _random_controls((SLOTS, nstep, task.action_dim))
     pool.rollout(task.model, datas, state0, ctrl[:, :5])  # warm-up
     start = time.perf_counter()
     pool.rollout(task.model, datas, state0, ctrl)
@@ -156,16 +168,18 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     n = 4000 if args.quick else 60000
+    first = ours(n)  # measured again at the end: the two bracket the machine's drift
     rows = {
-        "ours": ours(n),
         "ours_1_thread": ours(n, threads=1),
-        "ours_contact_forces": ours(n // 2, contact_forces=True),
-        "ours_loop": ours_loop(n // 2),
+        "ours_contact_forces": ours(n, contact_forces=True),
+        "ours_loop": ours_loop(n),
         "gym_ant_v5": gym_ant_v5(n // 10, with_policy=True),
         "gym_ant_v5_no_policy": gym_ant_v5(n // 10, with_policy=False),
-        "raw_mj_step": raw_mj_step(n // 4),
-        "raw_rollout": raw_rollout(20 if args.quick else 100),
+        "raw_mj_step": raw_mj_step(n // 2),
+        "raw_rollout": raw_rollout(50 if args.quick else 500),
     }
+    last = ours(n)
+    rows = {"ours": (first + last) / 2, **rows, "ours_first": first, "ours_last": last}
     sim_seconds = {"gym_ant_v5": 0.05, "gym_ant_v5_no_policy": 0.05}
     print(f"Ant benchmark ({platform.machine()}, {default_threads()} physics threads, mujoco {mujoco.__version__}, "
           f"gymnasium {gymnasium.__version__}); env-steps/s, policy {HIDDEN} in the loop unless noted")
