@@ -135,11 +135,15 @@ def merge_reports(old: str, new: str) -> str:
 
     previous = {key(line): line for line in old.splitlines() if line.startswith("| ") and "---" not in line
                 and any(c != "no runs" and not c.startswith("not ") for c in measured(line))}
-    out = []
+    out, carried = [], 0
     for line in new.splitlines():
         if line.startswith("| ") and "---" not in line and "no runs" in line:
             cells = measured(line)
             if cells and all(c == "no runs" for c in cells) and key(line) in previous:
-                line = previous[key(line)]
+                line, carried = previous[key(line)], carried + 1
         out.append(line)
+    if carried:
+        at = next(i for i, line in enumerate(out) if line.startswith("| check"))
+        out.insert(at, f"{carried} rows whose runs are not in the results tree of this run were carried over "
+                       "unchanged from the previous report (a partial `goalgan figures --only` run).\n")
     return "\n".join(out) + "\n"

@@ -78,9 +78,11 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for():
                      "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | 0.98 (3 seeds) | yes | 0.99 (3 seeds) | yes |"])
     new = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | no runs | - | no runs | - |",
                      "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | no runs | - | 0.97 (5 seeds) | yes |"])
-    merged = merge_reports(old, new).splitlines()
+    text = merge_reports(old, new)
+    merged = [line for line in text.splitlines() if line.startswith("| ")]
     assert merged[1] == old.splitlines()[1]  # nothing measured now: the old row stays
     assert merged[2] == new.splitlines()[2]  # measured now (one profile): the new row
+    assert "1 rows whose runs are not in the results tree" in text
     section = "# Final coverage of every run (quick scale, code profile)\n\n| task | method | x |\n| --- | --- | --- |\n"
     old_summary = section + "| point-maze | goal-gan | 1 |\n| point-maze | uniform | 2 |\n"
     new_summary = section + "| free-ant | goal-gan | 3 |\n| point-maze | uniform | 4 |\n"
