@@ -328,9 +328,7 @@ class AntTask(GoalTask):
     def sample_feasible(self, n: int, rng: np.random.Generator) -> np.ndarray:
         if self.maze is None:
             return rng.uniform(self.goal_low, self.goal_high, size=(n, 2))
-        centres = self.maze.free_cell_centres()
-        half = self.maze.cell_size / 2
-        return centres[rng.integers(len(centres), size=n)] + rng.uniform(-half, half, size=(n, 2))
+        return self.maze.sample_free(n, rng)
 
 
 def render(task: AntTask, state: np.ndarray | None = None, goal: np.ndarray | None = None, size: int = 480,

@@ -84,6 +84,13 @@ class Maze:
         rows, cols = np.nonzero(~self.free)
         return self.low + self.cell_size * np.stack([cols + 0.5, rows + 0.5], axis=1)
 
+    def sample_free(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Points uniform over the free cells (a free cell uniformly, then a point in it)."""
+        centres = self.free_cell_centres()
+        cells = centres[rng.integers(len(centres), size=n)]
+        half = self.cell_size / 2
+        return cells + rng.uniform(-half, half, size=(n, 2))
+
     def cell_grid(self, resolution: int) -> np.ndarray:
         """Coverage test goals: centres of a resolution x resolution grid in every free cell
         (SPEC §1.10: 4 x 4 per 2 m cell gives 0.5 m spacing, 112 goals in the U-maze)."""

@@ -136,7 +136,4 @@ class PointMassTask(GoalTask):
         """Goals uniform over the feasible set (a maze's free cells, or the feasible box)."""
         if self.maze is None:
             return rng.uniform(self.feasible_low, self.feasible_high, size=(n, self.dim))
-        centres = self.maze.free_cell_centres()
-        cells = centres[rng.integers(len(centres), size=n)]
-        half = self.maze.cell_size / 2
-        return cells + rng.uniform(-half, half, size=(n, 2))
+        return self.maze.sample_free(n, rng)
