@@ -132,7 +132,7 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base["trpo.batch_unit"] == "episodes"
     if env in ANT_ENVS and scale in ("quick", "smoke"):
-        return ant_scale_values(scale, episodes)
+        return ant_scale_values(scale, episodes, base)
     if scale == "paper":
         return {"run.outer_iterations": 100 if env == "point-nd" else 300}
     if scale == "quick":
@@ -163,7 +163,7 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
 
 
-def ant_scale_values(scale: str, episodes: bool) -> dict[str, Any]:
+def ant_scale_values(scale: str, episodes: bool, base: dict[str, Any]) -> dict[str, Any]:
     """Budgets of the Ant tasks at the reduced scales (``paper`` is the same as for every task).
 
     ``quick``: TRPO batches of 20 000 steps instead of the code's 100 000 (the supplement's 100
@@ -180,7 +180,8 @@ def ant_scale_values(scale: str, episodes: bool) -> dict[str, Any]:
     return {"run.outer_iterations": 3, "trpo.inner_iterations": 2, "trpo.batch_size": 8 if episodes else 1500,
             "env.horizon": 100, "env.eval_horizon": 100,
             "goals.n_new_goals": 20, "goals.n_old_goals": 10, "goals.gan_iterations": 20,
-            "goals.pretrain_iterations": 20, "goals.init_states": 500, "goals.replay_on_policy": 200,
+            "goals.pretrain_iterations": 20, "goals.init_states": 500,
+            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 200),
             "eval.cell_resolution": 1, "eval.n_goals": 16, "eval.n_rollouts": 1, "run.checkpoint_every": 1,
             "oracle.candidates": 20, "oracle.keep": 5, "oracle.max_rounds": 2,
             "sagg.n_goals": 30, "sagg.gmax": 10, "sagg.zeta": 10, "selfplay.n_goals": 20}
