@@ -162,6 +162,8 @@ def merge_summaries(old: str, new: str) -> str:
     parts = []
     for head in list(before) + [h for h in after if h not in before]:
         preamble, rows = after.get(head, before[head])
+        while preamble and not preamble[-1].strip():  # the blank line between sections
+            preamble = preamble[:-1]
         merged = {**before.get(head, ([], {}))[1], **rows}
         parts.append("\n".join([*preamble, *(merged[k] for k in sorted(merged))]) + "\n")
     return "\n".join(parts)

@@ -88,3 +88,8 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for():
     new_summary = section + "| free-ant | goal-gan | 3 |\n| point-maze | uniform | 4 |\n"
     rows = [line for line in merge_summaries(old_summary, new_summary).splitlines() if line.startswith("| ")]
     assert rows[2:] == ["| free-ant | goal-gan | 3 |", "| point-maze | goal-gan | 1 |", "| point-maze | uniform | 4 |"]
+    # a section of the old file only (here the first of two) keeps its table contiguous
+    other = section.replace("code profile", "supplement profile") + "| point-nd-2 | uniform | 5 |\n"
+    merged = merge_summaries(other + "\n" + old_summary, new_summary).splitlines()
+    at = merged.index("| --- | --- | --- |")
+    assert merged[at + 1] == "| point-nd-2 | uniform | 5 |"
