@@ -13,7 +13,8 @@ Two *profiles* give the algorithmic values (tabulated in the README):
   radius 0.3, on-policy states into the replay, c=1; N-dim: 200-step episodes, 2 m/s^2, labels from
   3 new rollouts.
 
-Three *scales* set only budgets: ``smoke`` (seconds, CI), ``quick`` (minutes on a laptop core),
+Three *scales* set only budgets: ``smoke`` (seconds, CI), ``quick`` (minutes on a laptop core;
+the paper's budget for the N-dim point mass and the multi-path maze, ``PAPER_BUDGET_AT_QUICK``),
 ``paper`` (the paper's budgets). Resolution order: field defaults <- profile <- scale <- ``--set``.
 """
 
@@ -128,6 +129,14 @@ def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
     return values
 
 
+PAPER_BUDGET_AT_QUICK = {"point-nd": 100, "multi-path-maze": 100}
+"""Tasks cheap enough to run at the paper's budget in the default (``quick``) figures: the
+profile's per-iteration budget unchanged, for this many outer iterations. N-dim: the paper's 100
+("coverage after 100 itr"). Multi-path maze: the paper does not say how long its runs were; 100
+is the least its learning curves (supp. Fig. 12) can span by SPEC §2; ``--scale paper`` runs 300
+(the point-maze launcher's)."""
+
+
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base["trpo.batch_unit"] == "episodes"
@@ -135,6 +144,8 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
         return ant_scale_values(scale, episodes, base)
     if scale == "paper":
         return {"run.outer_iterations": 100 if env == "point-nd" else 300}
+    if scale == "quick" and env in PAPER_BUDGET_AT_QUICK:
+        return {"run.outer_iterations": PAPER_BUDGET_AT_QUICK[env]}
     if scale == "quick":
         # Same batches as the profile (smaller ones leave too few goals attempted twice to label);
         # fewer outer iterations, GAN iterations and replay insertions.
