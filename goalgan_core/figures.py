@@ -37,8 +37,13 @@ FIGURES: dict[str, str] = {
 """Notebook name -> the paper figure it regenerates."""
 
 SCALES = ("smoke", "quick", "paper")
-DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
-"""Seeds a figure uses when its ``seeds`` parameter is None."""
+DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2, 3, 4], "paper": [0, 1, 2, 3, 4]}
+"""Seeds a figure uses when its ``seeds`` parameter is None: at ``quick`` the N-dim and multi-path
+figures run the paper's budget (``profiles.PAPER_BUDGET_AT_QUICK``) with 5 seeds."""
+
+ANALOGUE_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
+"""Seeds of the point-mass U-maze analogues of Ant figures (supplement Fig. 8) when ``seeds`` is
+None: at ``quick`` (60 outer iterations, 5-10 min a run) three seeds keep ``make figures`` shorter."""
 
 ANT_SEEDS = {"smoke": [0], "quick": [0], "paper": [0, 1, 2, 3, 4]}
 """Seeds of the Ant runs a figure uses when its ``ant_seeds`` parameter is None: an Ant run at the
@@ -52,19 +57,19 @@ ANT_MISSING = ("Ant runs of this method are not computed by the figures (compute
 
 
 def default_ant_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
-    if scale not in SCALES:
-        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
-    return list(seeds) if seeds is not None else list(ANT_SEEDS[scale])
+    return default_seeds(scale, seeds, ANT_SEEDS)
 
 
 def repo_root() -> Path:
     return Path(__file__).resolve().parent.parent
 
 
-def default_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
+def default_seeds(scale: str, seeds: Optional[Sequence[int]] = None,
+                  table: dict[str, list[int]] = DEFAULT_SEEDS) -> list[int]:
+    """``seeds`` if given, else the scale's entry of ``table`` (``DEFAULT_SEEDS``, ``ANALOGUE_SEEDS``)."""
     if scale not in SCALES:
         raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
-    return list(seeds) if seeds is not None else list(DEFAULT_SEEDS[scale])
+    return list(seeds) if seeds is not None else list(table[scale])
 
 
 def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | Path, jobs: int = 1,

@@ -233,6 +233,11 @@ def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: b
                 ax.set_ylim(task.goal_low[1], task.goal_high[1])
                 ax.set_aspect("equal")
     axes[0, 0].legend(loc="upper left", fontsize=6, markerscale=1.5)
+    # the paper's heatmaps carry a 0-1 jet colour bar: success rate per test goal
+    fig.subplots_adjust(right=0.9)
+    bottom = axes[1, -1].get_position()
+    fig.colorbar(plt.cm.ScalarMappable(norm=plt.Normalize(0, 1), cmap=plt.get_cmap("jet")),
+                 cax=fig.add_axes([0.92, bottom.y0, 0.012, bottom.height]), label="success rate")
     fig.suptitle(title, fontsize=10)
     return fig
 

@@ -33,6 +33,24 @@ def test_code_profile_values_per_environment():
     assert nd.run.outer_iterations == 100
 
 
+def test_quick_scale_runs_ndim_and_multipath_at_the_paper_budget():
+    """The default figures' N-dim and multi-path runs: the paper's per-iteration budget, 100
+    outer iterations; only the scale label differs from ``--scale paper`` (N-dim: identical)."""
+    import dataclasses
+
+    for profile in ("code", "supplement"):
+        quick = build_config("point-nd", profile=profile, scale="quick", dim=5)
+        paper = build_config("point-nd", profile=profile, scale="paper", dim=5)
+        assert dataclasses.replace(quick.run, scale="paper") == paper.run
+        assert (quick.trpo, quick.goals, quick.env, quick.eval) == (paper.trpo, paper.goals, paper.env, paper.eval)
+        mp_quick = build_config("multi-path-maze", profile=profile, scale="quick")
+        mp_paper = build_config("multi-path-maze", profile=profile, scale="paper")
+        assert mp_quick.run.outer_iterations == 100 and mp_paper.run.outer_iterations == 300
+        assert (mp_quick.trpo, mp_quick.goals) == (mp_paper.trpo, mp_paper.goals)
+    maze = build_config("point-maze", profile="code", scale="quick")  # the U-maze keeps the reduced budget
+    assert maze.run.outer_iterations == 60 and maze.goals.gan_iterations == 100
+
+
 def test_overrides_are_parsed_to_field_types():
     cfg = build_config("point-maze", overrides={"trpo.max_kl": "0.02", "policy.hidden_sizes": "64,64",
                                                 "policy.learn_std": "false", "goals.replay_radius": "none"})
