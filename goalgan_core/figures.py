@@ -45,9 +45,10 @@ ANALOGUE_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
 """Seeds of the point-mass U-maze analogues of Ant figures (supplement Fig. 8) when ``seeds`` is
 None: at ``quick`` (60 outer iterations, 5-10 min a run) three seeds keep ``make figures`` shorter."""
 
-ANT_SEEDS = {"smoke": [0], "quick": [0], "paper": [0, 1, 2, 3, 4]}
+ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0, 1, 2, 3, 4]}
 """Seeds of the Ant runs a figure uses when its ``ant_seeds`` parameter is None: an Ant run at the
-quick scale takes 15-25 min here (README), so the quick figures use one seed."""
+quick scale takes 10-30 min here (README), so the quick figures use two seeds (the snapshot
+figures the first)."""
 
 ANT_METHODS = ("goal-gan", "uniform")
 """Methods run on the Ant tasks by the figures (the other baselines are compute-bound here)."""
