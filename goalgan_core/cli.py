@@ -15,7 +15,7 @@ from goalgan_core.errors import ConfigError, GoalGANError
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage dump
-        raise ConfigError(f"{message} (see 'goalgan {self.prog.split()[-1]} --help')")
+        raise ConfigError(f"{message} (see '{self.prog} --help')")  # prog: 'goalgan' or 'goalgan run'...
 
 
 def build_parser() -> argparse.ArgumentParser:
