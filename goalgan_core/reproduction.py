@@ -133,7 +133,13 @@ def merge_reports(old: str, new: str) -> str:
     def measured(line: str) -> list[str]:
         return [c.strip() for c in line.strip().strip("|").split("|")][7::2]
 
+    def width(line: str) -> int:
+        return len(line.strip().strip("|").split("|"))
+
+    header = next((line for line in new.splitlines() if line.startswith("| check")), "")
+    # rows of another width are malformed (an old report's bare '|' split a cell): never carried
     previous = {key(line): line for line in old.splitlines() if line.startswith("| ") and "---" not in line
+                and width(line) == width(header)
                 and any(c != "no runs" and not c.startswith("not ") for c in measured(line))}
     out, carried = [], 0
     for line in new.splitlines():

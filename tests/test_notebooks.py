@@ -78,7 +78,9 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for():
                      "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | 0.98 (3 seeds) | yes | 0.99 (3 seeds) | yes |"])
     new = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | no runs | - | no runs | - |",
                      "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | no runs | - | 0.97 (5 seeds) | yes |"])
-    text = merge_reports(old, new)
+    broken = "| S1 | ant-maze | sagg-riac |  | 2|100 | 54|1442 |  | not run | - | not run | - |"  # split cells
+    text = merge_reports(old + "\n" + broken, new + "\n| S1 | ant-maze | sagg-riac |  | 2 / 100 | 54 / 1442 |  | no runs | - | no runs | - |")
+    assert broken not in text
     merged = [line for line in text.splitlines() if line.startswith("| ")]
     assert merged[1] == old.splitlines()[1]  # nothing measured now: the old row stays
     assert merged[2] == new.splitlines()[2]  # measured now (one profile): the new row
