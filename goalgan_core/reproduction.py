@@ -126,20 +126,19 @@ def merge_reports(old: str, new: str) -> str:
     the row with the same key (first column, and N) from ``old`` where that one holds a
     measurement: a partial results tree (e.g. ``goalgan figures --only``) updates the rows it has
     runs for and keeps the others' earlier values."""
+    def split(line: str) -> list[str]:
+        return [c.strip() for c in line.strip().strip("|").split("|")]
+
     def key(line: str) -> tuple[str, ...]:
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        return (cells[0], cells[3]) if len(cells) > 3 else (cells[0],)
+        return tuple(split(line)[0:4:3])  # check and N
 
     def measured(line: str) -> list[str]:
-        return [c.strip() for c in line.strip().strip("|").split("|")][7::2]
-
-    def width(line: str) -> int:
-        return len(line.strip().strip("|").split("|"))
+        return split(line)[7::2]
 
     header = next((line for line in new.splitlines() if line.startswith("| check")), "")
     # rows of another width are malformed (an old report's bare '|' split a cell): never carried
     previous = {key(line): line for line in old.splitlines() if line.startswith("| ") and "---" not in line
-                and width(line) == width(header)
+                and len(split(line)) == len(split(header))
                 and any(c != "no runs" and not c.startswith("not ") for c in measured(line))}
     out, carried = [], 0
     for line in new.splitlines():
