@@ -27,6 +27,9 @@ METHOD_LABELS = {"goal-gan": "Goal GAN (ours)", "uniform": "Uniform Sampling",
                  "oracle-feasible": "Oracle (uniform feasible)", "gan-fit-all": "GAN fit all",
                  "goal-gan-true-label": "Goal GAN true label", "goal-gan-progress": "Goal GAN progress"}
 """Legend names of the paper's figures (SPEC §4; the paper spells 'Asymetric')."""
+METHOD_ORDER = ["goal-gan", "goal-gan-true-label", "goal-gan-progress", "gan-fit-all", "uniform", "uniform-l2",
+                "sagg-riac", "self-play", "oracle", "oracle-feasible"]
+"""Legend order: Goal GAN first, then its variants, the baselines, the oracle last (as the paper's legends)."""
 CI_METHOD = "mean over seeds, 95% percentile bootstrap over seeds (2000 resamples, random_state=0)"
 
 
@@ -36,8 +39,12 @@ def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:
 
 
 def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, marker: str | None = None) -> None:
-    """One line (mean over seeds) and bootstrap band per method, over the x values every seed reached."""
-    for method, group in frame.groupby("method", sort=False):
+    """One line (mean over seeds) and bootstrap band per method, over the x values every seed reached;
+    methods in ``METHOD_ORDER`` (others after them, in the frame's order)."""
+    groups = dict(tuple(frame.groupby("method", sort=False)))
+    rank = {m: i for i, m in enumerate(METHOD_ORDER)}
+    for method in sorted(groups, key=lambda m: rank.get(m, len(rank))):
+        group = groups[method]
         scores, x = _pivot(group, "coverage", x_column)
         keep = ~np.isnan(scores).any(axis=0)
         mean, lo, hi = bootstrap_ci(scores[:, keep])
@@ -157,13 +164,19 @@ def plot_coverage_map(test_goals: np.ndarray, success: np.ndarray, cell: float, 
 
 
 def plot_reference_curve(ax, curves: pd.DataFrame, method: str, x: str = "outer_iteration",
-                         label: str = "paper") -> None:
+                         label: str | None = "paper") -> None:
     """The paper's mean curve of a method (rows of ``reproduction.paper_curves()`` for one panel,
-    or any table with method, ``x`` and coverage columns) as a thin dashed line in its colour."""
+    or any table with method, ``x`` and coverage columns) as a thin dashed line in its colour;
+    ``label=None`` leaves it out of the legend (see ``reference_legend_entry``)."""
     ref = curves[curves["method"] == method].sort_values(x)
     if not ref.empty:
         ax.plot(ref[x], ref["coverage"], linestyle="--", linewidth=1.0, color=METHOD_COLOURS.get(method),
-                label=f"{METHOD_LABELS.get(method, method)} ({label})")
+                label=None if label is None else f"{METHOD_LABELS.get(method, method)} ({label})")
+
+
+def reference_legend_entry(ax, label: str = "dashed: the paper's values") -> None:
+    """One grey dashed legend entry standing for every reference curve drawn with ``label=None``."""
+    ax.plot([], [], linestyle="--", linewidth=1.0, color="0.4", label=label)
 
 
 def plot_regions(lo: np.ndarray, hi: np.ndarray, interest: np.ndarray, maze=None, ax=None, title: str | None = None):

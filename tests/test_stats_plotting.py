@@ -42,3 +42,24 @@ def test_coverage_figures_from_a_results_table(tmp_path):
 
     side = json.loads((tmp_path / "figs" / "coverage_point_maze.json").read_text())
     assert side["seeds"] == [0, 1] and side["scale"] == "smoke" and len(side["runs"]) == 4
+
+
+def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_entry():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from goalgan_core import plotting
+
+    rows = [{"method": m, "seed": s, "dim": d, "coverage": 0.5}
+            for m in ("uniform", "oracle-feasible", "gan-fit-all", "goal-gan") for s in (0, 1) for d in (2, 3)]
+    final = pd.DataFrame(rows)
+    ax = plotting.plot_coverage_vs_dim(final)
+    paper = final.assign(coverage=0.9)
+    for method in final["method"].unique():
+        plotting.plot_reference_curve(ax, paper, method, x="dim", label=None)
+    plotting.reference_legend_entry(ax, "dashed: paper")
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels == ["Goal GAN (ours)", "GAN fit all", "Uniform Sampling", "Oracle (uniform feasible)", "dashed: paper"]
+    plt.close(ax.figure)
