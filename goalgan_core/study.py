@@ -161,7 +161,7 @@ def merge_summaries(old: str, new: str) -> str:
     before, after = sections(old), sections(new)
     parts = []
     for head in list(before) + [h for h in after if h not in before]:
-        preamble, rows = after.get(head, before[head])
+        preamble, rows = after[head] if head in after else before[head]
         while preamble and not preamble[-1].strip():  # the blank line between sections
             preamble = preamble[:-1]
         merged = {**before.get(head, ([], {}))[1], **rows}

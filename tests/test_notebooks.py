@@ -95,3 +95,6 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for():
     merged = merge_summaries(other + "\n" + old_summary, new_summary).splitlines()
     at = merged.index("| --- | --- | --- |")
     assert merged[at + 1] == "| point-nd-2 | uniform | 5 |"
+    # a section of the new file only (a profile's first finished run) is added
+    merged = merge_summaries(old_summary, new_summary + "\n" + other)
+    assert "| point-nd-2 | uniform | 5 |" in merged.splitlines() and "| point-maze | goal-gan | 1 |" in merged
