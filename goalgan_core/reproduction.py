@@ -82,8 +82,10 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
         finals.append((int(run["outer_iteration"].max()), float(run.loc[run["outer_iteration"].idxmax(), "coverage"])))
     at = min(i for i, _ in finals)
     values = np.array([c for _, c in finals])
-    mean, lo, hi = bootstrap_ci(values[:, None])
     where = "" if at == wanted else f" at iter {at}"
+    if len(values) == 1:  # no interval from one seed
+        return f"{values[0]:.2f} (seed {int(sub['seed'].iloc[0])}{where})", float(values[0])
+    mean, lo, hi = bootstrap_ci(values[:, None])
     return f"{mean[0]:.2f} [{lo[0]:.2f}, {hi[0]:.2f}] ({len(values)} seeds{where})", float(mean[0])
 
 
@@ -95,9 +97,9 @@ def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = (
     lines = [f"# Reproduction report ({scale} scale)", "",
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
              "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
-             "bootstrap CI, 2000 resamples] at the paper's iteration, or at the last iteration the runs reached "
-             "(marked). 'ok?' = within the tolerance of the target; a shorter budget than the paper's is the "
-             "usual reason for 'no'.", "",
+             "bootstrap CI, 2000 resamples; one seed: its value] at the paper's iteration, or at the last "
+             "iteration the runs reached (marked). 'ok?' = within the tolerance of the target; a shorter budget "
+             "than the paper's is the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- |" * len(profiles)]
     for _, row in targets.iterrows():

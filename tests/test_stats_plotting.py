@@ -61,5 +61,6 @@ def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_e
         plotting.plot_reference_curve(ax, paper, method, x="dim", label=None)
     plotting.reference_legend_entry(ax, "dashed: paper")
     labels = ax.get_legend_handles_labels()[1]
-    assert labels == ["Goal GAN (ours)", "GAN fit all", "Uniform Sampling", "Oracle (uniform feasible)", "dashed: paper"]
+    assert labels == ["Goal GAN (ours)", "GAN fit all", "Uniform Sampling", "Oracle (uniform feasible)",
+                      "dashed: paper"]
     plt.close(ax.figure)

@@ -46,7 +46,7 @@ def test_reproduction_report_from_real_runs(tmp_path):
     rows = {(c[0][2:], c[2], c[3]): " | ".join(c) for c in cells}  # (check, method, N) -> line
     final = load_study(specs, "smoke", "code", tmp_path).query("outer_iteration == 4")
     uniform = final[final["method"] == "uniform"]["coverage"].iloc[0]
-    assert f"{uniform:.2f} [" in rows["N4", "uniform", "2"] and "at iter 4" in rows["N4", "uniform", "2"]
+    assert f"| {uniform:.2f} (seed 0 at iter 4) |" in rows["N4", "uniform", "2"]  # one seed: no interval
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
     assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))
