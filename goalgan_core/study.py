@@ -134,9 +134,10 @@ def summary_markdown(metrics: pd.DataFrame, scale: str, profile: str) -> str:
     for (task, method), group in last.groupby(["task", "method"], sort=True):
         group = group.sort_values("seed")
         mean, lo, hi = bootstrap_ci(group["coverage"].to_numpy()[:, None])
+        interval = f"[{lo[0]:.3f}, {hi[0]:.3f}]" if len(group) > 1 else "- (one seed)"
         seeds = ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"]))
         lines.append(f"| {task} | {method} | {int(group['outer_iteration'].min())} | {mean[0]:.3f} | "
-                     f"[{lo[0]:.3f}, {hi[0]:.3f}] | {seeds} | {group['wall_time_s'].mean():.0f} |")
+                     f"{interval} | {seeds} | {group['wall_time_s'].mean():.0f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -50,3 +50,16 @@ def test_reproduction_report_from_real_runs(tmp_path):
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
     assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))
+
+
+def test_summary_gives_an_interval_only_from_two_or_more_seeds():
+    import pandas as pd
+
+    from goalgan_core.study import summary_markdown
+
+    rows = [{"task": "point-maze", "method": m, "seed": s, "outer_iteration": 3, "coverage": 0.5 + 0.1 * s,
+             "wall_time_s": 10.0} for m, seeds in (("goal-gan", (0, 1)), ("uniform", (0,))) for s in seeds]
+    lines = {line.split(" | ")[1]: line for line in summary_markdown(pd.DataFrame(rows), "smoke", "code").splitlines()
+             if line.startswith("| point-maze")}
+    assert "| 0.550 | [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
+    assert "| 0.500 | - (one seed) | 0: 0.500 |" in lines["uniform"]
