@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from goalgan_core.stats import bootstrap_ci
+from goalgan_core.stats import mean_and_interval
 
 def paper_targets() -> pd.DataFrame:
     """The acceptance table as a DataFrame (one row per check and dimension)."""
@@ -83,10 +83,10 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
     at = min(i for i, _ in finals)
     values = np.array([c for _, c in finals])
     where = "" if at == wanted else f" at iter {at}"
-    if len(values) == 1:  # no interval from one seed
-        return f"{values[0]:.2f} (seed {int(sub['seed'].iloc[0])}{where})", float(values[0])
-    mean, lo, hi = bootstrap_ci(values[:, None])
-    return f"{mean[0]:.2f} [{lo[0]:.2f}, {hi[0]:.2f}] ({len(values)} seeds{where})", float(mean[0])
+    mean, interval = mean_and_interval(values, 2)
+    if interval is None:
+        return f"{mean:.2f} (seed {int(sub['seed'].iloc[0])}{where})", mean
+    return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean
 
 
 def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> str:

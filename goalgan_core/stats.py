@@ -34,3 +34,11 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
     boots = np.stack([statistic(scores[i], axis=0) for i in idx])
     alpha = (1 - ci) / 2
     return point, np.quantile(boots, alpha, axis=0), np.quantile(boots, 1 - alpha, axis=0)
+
+
+def mean_and_interval(values: np.ndarray, digits: int) -> tuple[float, str | None]:
+    """Mean over seeds of one number per seed and its bootstrap interval as text ("[lo, hi]"),
+    or None from a single seed, whose collapsed interval would read as certainty."""
+    mean, lo, hi = bootstrap_ci(np.asarray(values, dtype=np.float64)[:, None])
+    interval = f"[{lo[0]:.{digits}f}, {hi[0]:.{digits}f}]" if len(values) > 1 else None
+    return float(mean[0]), interval

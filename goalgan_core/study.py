@@ -123,7 +123,7 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
 def summary_markdown(metrics: pd.DataFrame, scale: str, profile: str) -> str:
     """Final coverage per task and method: mean, 95% bootstrap CI and per-seed values, plus the
     mean wall time of a run, as a markdown table (written beside the figures)."""
-    from goalgan_core.stats import bootstrap_ci
+    from goalgan_core.stats import mean_and_interval
 
     lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
              "Generated from the runs in the results tree; mean over seeds with a 95% "
@@ -133,11 +133,10 @@ def summary_markdown(metrics: pd.DataFrame, scale: str, profile: str) -> str:
     last = metrics.loc[metrics.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
     for (task, method), group in last.groupby(["task", "method"], sort=True):
         group = group.sort_values("seed")
-        mean, lo, hi = bootstrap_ci(group["coverage"].to_numpy()[:, None])
-        interval = f"[{lo[0]:.3f}, {hi[0]:.3f}]" if len(group) > 1 else "- (one seed)"
+        mean, interval = mean_and_interval(group["coverage"].to_numpy(), 3)
         seeds = ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"]))
-        lines.append(f"| {task} | {method} | {int(group['outer_iteration'].min())} | {mean[0]:.3f} | "
-                     f"{interval} | {seeds} | {group['wall_time_s'].mean():.0f} |")
+        lines.append(f"| {task} | {method} | {int(group['outer_iteration'].min())} | {mean:.3f} | "
+                     f"{interval or '- (one seed)'} | {seeds} | {group['wall_time_s'].mean():.0f} |")
     return "\n".join(lines) + "\n"
 
 
