@@ -40,7 +40,8 @@ import torch
 
 from goalgan_core.config import EnvConfig
 from goalgan_core.envs import make_task
-from goalgan_core.envs.ant import CTRL_LIMIT, PHYSICS_THREADS_VAR, default_threads
+from goalgan_core.envs.ant import CTRL_LIMIT
+from goalgan_core.threads import THREADS_VAR, run_threads
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.rollouts import GoalSchedule, collect
 
@@ -51,11 +52,11 @@ STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 def free_ant(threads: int | None = None, contact_forces: bool = False):
     if threads is not None:
-        os.environ[PHYSICS_THREADS_VAR] = str(threads)
+        os.environ[THREADS_VAR] = str(threads)
     try:
         return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400, contact_forces=contact_forces))
     finally:
-        os.environ.pop(PHYSICS_THREADS_VAR, None)
+        os.environ.pop(THREADS_VAR, None)
 
 
 def ours(steps: int, threads: int | None = None, contact_forces: bool = False) -> float:
@@ -149,7 +150,7 @@ def raw_mj_step(steps: int, horizon: int = 500) -> float:
 def raw_rollout(nstep: int = 500) -> float:
     """128 open-loop episodes of ``nstep`` steps in one ``mujoco.rollout`` call on every core."""
     task = free_ant()
-    threads = default_threads()
+    threads = run_threads()
     pool = mujoco.rollout.Rollout(nthread=threads)
     datas = [mujoco.MjData(task.model) for _ in range(threads)]
     state0 = task.reset_batch(SLOTS, None)[:, :mujoco.mj_stateSize(task.model, STATE)]
@@ -181,7 +182,7 @@ def main() -> None:
     last = ours(n)
     rows = {"ours": (first + last) / 2, **rows, "ours_first": first, "ours_last": last}
     sim_seconds = {"gym_ant_v5": 0.05, "gym_ant_v5_no_policy": 0.05}
-    print(f"Ant benchmark ({platform.machine()}, {default_threads()} physics threads, mujoco {mujoco.__version__}, "
+    print(f"Ant benchmark ({platform.machine()}, {run_threads()} physics threads, mujoco {mujoco.__version__}, "
           f"gymnasium {gymnasium.__version__}); env-steps/s, policy {HIDDEN} in the loop unless noted")
     for name, rate in rows.items():
         print(f"  {name:22s} {rate:10.0f} steps/s   {rate * sim_seconds.get(name, 0.02):8.0f} simulated s per s")
@@ -196,7 +197,7 @@ def main() -> None:
     }
     for name, value in ratios.items():
         print(f"  {name:36s} {value:6.2f}x")
-    out = {"steps_per_s": rows, "ratios": ratios, "quick": args.quick, "physics_threads": default_threads(),
+    out = {"steps_per_s": rows, "ratios": ratios, "quick": args.quick, "physics_threads": run_threads(),
            "machine": platform.platform(), "cpu_count": os.cpu_count()}
     if not args.quick:
         Path(__file__).with_name("ant_results.json").write_text(json.dumps(out, indent=2) + "\n")

@@ -125,6 +125,10 @@ class TRPOConfig:
     n_envs: int = 128
     """Episodes stepped side by side in the batched collector (speed only, not results-relevant
     beyond the random stream)."""
+    chunk_rows: int = 0
+    """0: TRPO's passes over a batch run on the whole batch at once; N > 0: in chunks of N rows
+    on the run's threads with the hand-written Fisher-vector product (``learner.chunked``; same
+    mathematics, float32 sums in another order; results do not depend on the thread count)."""
 
     def __post_init__(self) -> None:
         _check(0 < self.max_kl < 1, f"trpo.max_kl={self.max_kl} must be in (0, 1)")
@@ -139,6 +143,7 @@ class TRPOConfig:
         _check(self.batch_size >= 2, f"trpo.batch_size={self.batch_size} must be >= 2")
         _check(self.inner_iterations >= 1, f"trpo.inner_iterations={self.inner_iterations} must be >= 1")
         _check(self.n_envs >= 1, f"trpo.n_envs={self.n_envs} must be >= 1")
+        _check(self.chunk_rows >= 0, f"trpo.chunk_rows={self.chunk_rows} must be >= 0 (0: whole batch)")
 
 
 @dataclass(frozen=True)

@@ -39,14 +39,16 @@ def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
     B.5's 32-32 policy describes the point mass ("accelerations in the N dimensions"), so the
     Ant keeps the code's 64-64. Both: 500-step episodes, 400-step coverage episodes, 3 rollouts
     per test goal; the value baseline is the linear one (the code fits a Gaussian MLP for Free Ant).
+    Speed (both): TRPO's passes in 8192-row chunks on the run's threads (``trpo.chunk_rows``), and
+    in ``code`` all 200 episodes of a 100 000-step batch side by side (``trpo.n_envs``).
     """
     maze = env == "ant-maze"
-    common = {"env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64),
+    common = {"env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64), "trpo.chunk_rows": 8192,
               "policy.learn_std": True, "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
               "goals.replay_on_policy": 10000 if maze else 0, "eval.n_rollouts": 3, "eval.cell_resolution": 4}
     if profile == "code":
         return {**common, "env.obs_extras": "rllab", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
-                "trpo.batch_size": 100000, "trpo.batch_unit": "steps",
+                "trpo.batch_size": 100000, "trpo.batch_unit": "steps", "trpo.n_envs": 200,
                 "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
                 "goals.discriminator_leaky_slope": 0.1, "goals.gan_iterations": 250,
                 "goals.pretrain_iterations": 250, "goals.goal_noise": 0.5 if maze else 0.3,
@@ -181,10 +183,10 @@ def ant_scale_values(scale: str, episodes: bool, base: dict[str, Any]) -> dict[s
     episodes are kept), and 60 GAN + 30 replay goals per outer iteration instead of 200 + 100, so
     that the ~250 episodes of an outer iteration still attempt each goal about 3 times (with 300
     goals most were attempted once and stayed unlabelled: measured, README); 40 outer iterations,
-    100 GAN iterations. ``smoke``: 100-step episodes, tiny batches.
+    100 GAN iterations, 128 episodes side by side. ``smoke``: 100-step episodes, tiny batches.
     """
     if scale == "quick":
-        return {"run.outer_iterations": 40, "trpo.batch_size": 100 if episodes else 20000,
+        return {"run.outer_iterations": 40, "trpo.batch_size": 100 if episodes else 20000, "trpo.n_envs": 128,
                 "goals.n_new_goals": 60, "goals.n_old_goals": 30,
                 "goals.gan_iterations": 100, "goals.pretrain_iterations": 100, "goals.init_states": 5000,
                 "run.checkpoint_every": 5}

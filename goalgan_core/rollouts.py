@@ -140,7 +140,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
     while active.any():
         inputs = task.policy_input(state, goal)
         action = act(inputs, None if deterministic else rng)
-        state, alive = task.step_batch(state, action if stop is None else action[:, :task.action_dim])
+        state, alive = _step_active(task, state, action if stop is None else action[:, :task.action_dim], active)
         achieved = task.achieved_goal(state)
         success = task.within_epsilon(achieved, goal) & feasible & active
         t[active] += 1
@@ -178,6 +178,19 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
         return episodes
     arrays = {k: np.stack(v) for k, v in rec.items()}
     return Batch(episodes=episodes, **arrays)
+
+
+def _step_active(task: GoalTask, state: np.ndarray, action: np.ndarray,
+                 active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Step only the slots with a running episode (the rest are restarted before they are read);
+    rows are independent, so the running ones get the numbers a full step would give them."""
+    if active.all():
+        return task.step_batch(state, action)
+    rows = np.nonzero(active)[0]
+    alive = np.ones(len(state), dtype=bool)
+    state = state.copy()
+    state[rows], alive[rows] = task.step_batch(state[rows], action[rows])
+    return state, alive
 
 
 def pool_episodes(parts: list[Episodes]) -> Episodes:

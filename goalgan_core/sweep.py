@@ -222,8 +222,8 @@ def _cores() -> int:
 
 def _share_cores(threads: int) -> None:
     """Worker start-up: runs side by side split the cores, so each steps its Ant physics on
-    ``threads`` threads (unless the user set GOALGAN_PHYSICS_THREADS); speed only."""
-    os.environ.setdefault("GOALGAN_PHYSICS_THREADS", str(threads))
+    ``threads`` threads (unless the user set GOALGAN_THREADS); speed only."""
+    os.environ.setdefault("GOALGAN_THREADS", str(threads))
 
 
 class LocalExecutor:
@@ -272,7 +272,7 @@ class RayExecutor:
             else:
                 ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
         self.remote = ray.remote(num_cpus=1, max_retries=0,
-                                 runtime_env={"env_vars": {"GOALGAN_PHYSICS_THREADS": "1"}})(execute_run)
+                                 runtime_env={"env_vars": {"GOALGAN_THREADS": "1"}})(execute_run)
 
     def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
         return self.remote.remote(spec, scale, profile, root, overrides)

@@ -227,10 +227,10 @@ def test_registered_ant_envs_make_vectors(tmp_path):
 
 
 def test_bad_physics_threads_variable_is_a_one_line_error(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv("GOALGAN_PHYSICS_THREADS", "two")
+    monkeypatch.setenv("GOALGAN_THREADS", "two")
     assert main(["run", "--env", "free-ant", "--scale", "smoke", "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip()
-    assert "GOALGAN_PHYSICS_THREADS='two'" in err and "\n" not in err
+    assert "GOALGAN_THREADS='two'" in err and "\n" not in err
     assert not (tmp_path / "r").exists()
 
 

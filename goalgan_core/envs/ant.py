@@ -11,16 +11,16 @@ one maze text describes the task for both agents.
 
 Batched stepping: the task state is an array, one row per episode, holding MuJoCo's full physics
 state (``mjSTATE_FULLPHYSICS``: time, qpos, qvel) and the ant's centre of mass. ``step_batch``
-advances all rows with one ``mujoco.rollout`` call on a persistent thread pool (one MjData per
-thread), then computes each row's centre of mass with ``mj_kinematics`` + ``mj_comPos``. Every
+advances all rows in one call of ``mujoco.batch.Batch.step`` on its thread pool, which also runs
+the position stage at the new states, so the centre of mass comes out of the same C call. Every
 step starts from the stored state with a zero solver warm start, so results do not depend on the
 number of threads or on which thread ran a row (a test checks). ``benchmarks/ant.py`` compares
-this with a per-episode ``mj_step`` loop and with gymnasium's ``Ant-v5``.
+this with raw ``mujoco.rollout``, a per-episode ``mj_step`` loop and gymnasium's ``Ant-v5``.
 
 Observation (41 values): qpos (15: torso position, quaternion, 8 joint angles), qvel (14), the
 torso rotation matrix (9) and the ant's centre of mass (3; ``f(s)`` is its x, y). The rllab
 observation also carries the external contact forces ``cfrc_ext`` clipped to [-1, 1] (6 per body,
-15 bodies with the world and the marker: 90 values). MuJoCo's batched rollout does not return
+15 bodies with the world and the marker: 90 values). MuJoCo's batched step does not compute
 them, so by default they are not observed (gymnasium's ``Ant-v5`` leaves them out by default
 too); ``contact_forces=True`` observes them (131 values as rllab, in its order: qpos, qvel,
 cfrc_ext, rotation, CoM), computed after each step by ``mj_forward`` + ``mj_rnePostConstraint``
@@ -33,16 +33,15 @@ observation + goal + the vector CoM -> goal + its length (supplement B.1).
 from __future__ import annotations
 
 import os
-import weakref
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering (renders only); set it to override
 import mujoco  # noqa: E402
-import mujoco.rollout  # noqa: E402
+import mujoco.batch  # noqa: E402
 import numpy as np  # noqa: E402
 
 from goalgan_core.envs.base import GoalTask  # noqa: E402
 from goalgan_core.envs.maze import Maze  # noqa: E402
-from goalgan_core.errors import ConfigError  # noqa: E402
+from goalgan_core.threads import run_threads  # noqa: E402
 
 TIMESTEP = 0.02
 """Simulation step (s); one env step is one RK4 step, so 500 steps are 10 s (SPEC §3.1)."""
@@ -135,30 +134,49 @@ def wall_boxes(maze: Maze) -> np.ndarray:
 
 
 class _Physics:
-    """Compiled model, its thread pool and per-thread MjData (one per process and model)."""
+    """Compiled model and its batched simulator (a ``mujoco.batch.Batch``, grown as needed).
+
+    A step loads each row's (time, qpos, qvel) and control into the batch, zeroes the solver
+    warm start, runs ``mj_step`` and then MuJoCo's position stage at the new state, which makes
+    ``subtree_com`` (the ant's centre of mass) current in the same C call: no per-row Python.
+    Batch runs every simulation from its own state row, so results are bit-identical at any
+    thread count, and equal to ``mj_step`` on one MjData from the stored state (tests check).
+    """
 
     def __init__(self, model: mujoco.MjModel, threads: int) -> None:
         self.model = model
         self.threads = threads
-        self.pool = mujoco.rollout.Rollout(nthread=threads)
-        self.datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
         self.kin_data = mujoco.MjData(model)
         self.n_state = mujoco.mj_stateSize(model, _STATE_SPEC)
-        # stop the pool's threads when this object goes away or at interpreter exit
-        self._finalizer = weakref.finalize(self, self.pool.close)
+        self._batch: mujoco.batch.Batch | None = None
+        self._views: tuple = ()
 
     def close(self) -> None:
-        self._finalizer()
+        self._batch, self._views = None, ()
 
-    def step(self, state: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
+    def _reserve(self, n: int) -> None:
+        """A batch of at least n simulations (the collector's slots; fewer rows use the first n)."""
+        if self._batch is None or self._batch.nsim < n:
+            self._batch = mujoco.batch.Batch(self.model, n, nthread=self.threads)
+            self._views = tuple(self._batch.bind(name) for name in
+                                ("time", "qpos", "qvel", "ctrl", "qacc_warmstart", "subtree_com"))
+
+    def step(self, state: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One ``mj_step`` per row from its FULLPHYSICS state: the new states and the ant's
+        centre of mass (torso subtree) at them."""
         n = len(state)
-        out = np.empty((n, 1, self.n_state))
-        sens = np.empty((n, 1, self.model.nsensordata))
-        chunk = max(1, n // (4 * max(1, self.threads)))
-        self.pool.rollout([self.model] * n, self.datas, np.ascontiguousarray(state), ctrl.reshape(n, 1, -1),
-                          nstep=1, skip_checks=True, initial_warmstart=np.zeros((n, self.model.nv)),
-                          state=out, sensordata=sens, chunk_size=chunk)
-        return out[:, 0]
+        self._reserve(n)
+        time, qpos, qvel, control, warmstart, com = self._views
+        nq, nv = self.model.nq, self.model.nv
+        time[:n] = state[:, 0]
+        qpos[:n] = state[:, 1:1 + nq]
+        qvel[:n] = state[:, 1 + nq:1 + nq + nv]
+        control[:n] = ctrl
+        warmstart[:n] = 0.0
+        self._batch.step(ids=None if n == self._batch.nsim else np.arange(n), stage=mujoco.mjtStage.mjSTAGE_POS)
+        out = np.empty((n, self.n_state))
+        out[:, 0], out[:, 1:1 + nq], out[:, 1 + nq:1 + nq + nv] = time[:n], qpos[:n], qvel[:n]
+        return out, com[:n, 1].copy()
 
     def contacts_and_com(self, state: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
         """Per row: external contact forces clipped to [-1, 1] (6 per body) and the ant's centre of
@@ -175,36 +193,6 @@ class _Physics:
             out[i, -3:] = d.subtree_com[1]
         np.clip(out[:, :-3], -1.0, 1.0, out=out[:, :-3])
         return out
-
-    def centre_of_mass(self, qpos: np.ndarray) -> np.ndarray:
-        """Centre of mass of the ant (the torso's subtree) for each row of qpos."""
-        d, m = self.kin_data, self.model
-        com = np.empty((len(qpos), 3))
-        for i, q in enumerate(qpos):
-            d.qpos[:] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            com[i] = d.subtree_com[1]
-        return com
-
-
-PHYSICS_THREADS_VAR = "GOALGAN_PHYSICS_THREADS"
-"""Environment variable setting the physics threads of a process (``goalgan sweep`` sets it to
-cores / jobs). Speed only: results do not depend on it, so it is not part of the config."""
-
-
-def default_threads() -> int:
-    """Physics threads: $GOALGAN_PHYSICS_THREADS, else the cores this process may use (at most 8)."""
-    value = os.environ.get(PHYSICS_THREADS_VAR, "").strip()
-    if value:
-        if not value.isdigit() or int(value) < 1:
-            raise ConfigError(f"{PHYSICS_THREADS_VAR}={value!r} must be a positive integer (or unset: the cores)")
-        return int(value)
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(cores, 8))
 
 
 class AntTask(GoalTask):
@@ -224,7 +212,7 @@ class AntTask(GoalTask):
         self.epsilon, self.horizon, self.eval_horizon = float(epsilon), int(horizon), int(eval_horizon)
         self.obs_extras = obs_extras
         self.eval_grid, self.eval_cell_resolution = eval_grid, eval_cell_resolution
-        self.threads = threads or default_threads()
+        self.threads = threads or run_threads()
         self.spec = build_spec(maze)
         self.model = self.spec.compile()
         self.nq, self.nv = self.model.nq, self.model.nv
@@ -277,11 +265,11 @@ class AntTask(GoalTask):
         ctrl = np.minimum(np.maximum(action, -1.0), 1.0) * CTRL_LIMIT
         n_state = self._n_state
         out = np.empty_like(state)
-        out[:, :n_state] = self.physics.step(state[:, :n_state], ctrl)
+        out[:, :n_state], com = self.physics.step(state[:, :n_state], ctrl)
         if self.contact_forces:
             out[:, n_state:] = self.physics.contacts_and_com(out[:, :n_state], ctrl)
         else:
-            out[:, n_state:] = self.physics.centre_of_mass(self.qpos(out))
+            out[:, n_state:] = com
         z = out[:, 3]
         alive = (z >= TORSO_Z_RANGE[0]) & (z <= TORSO_Z_RANGE[1])
         return out, alive

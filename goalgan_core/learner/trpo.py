@@ -17,6 +17,7 @@ from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from goalgan_core.config import TRPOConfig
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
+from goalgan_core.learner.chunked import ChunkedBatch
 from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
 
 
@@ -83,10 +84,16 @@ def gaussian_fisher_product(policy: GaussianMLPPolicy, obs: torch.Tensor, dampin
 
 
 def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
-                advantages: torch.Tensor, cfg: TRPOConfig) -> TRPOStats:
-    """One TRPO step on a batch (obs include the goal); advantages are normalised here."""
+                advantages: torch.Tensor, cfg: TRPOConfig, threads: int = 1) -> TRPOStats:
+    """One TRPO step on a batch (obs include the goal); advantages are normalised here.
+
+    ``cfg.chunk_rows`` > 0 runs every pass over the batch in chunks of that many rows on
+    ``threads`` threads (``learner.chunked``); 0 runs them on the whole batch at once.
+    """
     params = policy.trainable_parameters()
     adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    if cfg.chunk_rows > 0:
+        return _chunked_update(policy, params, obs, actions, adv, cfg, threads)
     with torch.no_grad():
         old_mean, old_log_std = policy(obs)
         old_logp = policy.log_prob(obs, actions)
@@ -118,3 +125,25 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
     vector_to_parameters(x, params)
     loss_after, kl_after = evaluate(x)
     return TRPOStats(float(loss.detach()), loss_after, kl_after, ok, n)
+
+
+def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: torch.Tensor,
+                    actions: torch.Tensor, adv: torch.Tensor, cfg: TRPOConfig, threads: int) -> TRPOStats:
+    """The same step as ``trpo_update`` with the batch's passes chunked and threaded."""
+    batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads)
+    loss, g = batch.loss_and_grad(params)
+    fisher_vector_product = batch.fisher_product(cfg.cg_damping)
+    direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
+    shs = direction @ fisher_vector_product(direction)
+    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
+    x0 = parameters_to_vector(params).detach()
+
+    def evaluate(x: torch.Tensor) -> tuple[float, float]:
+        vector_to_parameters(x, params)
+        return batch.loss_and_kl()
+
+    x, ok, n = backtracking_line_search(evaluate, x0, step, loss, cfg.max_kl, cfg.backtrack_ratio,
+                                        cfg.max_backtracks)
+    vector_to_parameters(x, params)
+    loss_after, kl_after = evaluate(x)
+    return TRPOStats(loss, loss_after, kl_after, ok, n)

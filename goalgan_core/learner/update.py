@@ -10,10 +10,11 @@ import numpy as np
 import torch
 
 from goalgan_core.config import TRPOConfig
-from goalgan_core.learner.baseline import LinearFeatureBaseline
+from goalgan_core.learner.baseline import LinearFeatureBaseline, linear_features
 from goalgan_core.learner.gae import gae_advantages
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.learner.trpo import trpo_update
+from goalgan_core.threads import run_threads
 
 
 def policy_update(policy: GaussianMLPPolicy, baseline: LinearFeatureBaseline, batch, trpo: TRPOConfig,
@@ -26,13 +27,14 @@ def policy_update(policy: GaussianMLPPolicy, baseline: LinearFeatureBaseline, ba
     rewards = batch.rewards if rewards is None else rewards
     mask = batch.active
     inputs, t = batch.inputs[mask], batch.t[mask]
+    features = linear_features(inputs, t)  # once for the prediction and the refit
     values = np.zeros(mask.shape)
-    values[mask] = baseline.predict(inputs, t)
+    values[mask] = baseline.predict_features(features)
     adv, returns = gae_advantages(rewards, values, batch.dones, trpo.gamma, trpo.gae_lambda)
-    baseline.fit(inputs, t, returns[mask])
+    baseline.fit_features(features, returns[mask])
     stats = trpo_update(policy, torch.as_tensor(inputs, dtype=torch.float32),
                         torch.as_tensor(batch.actions[mask], dtype=torch.float32),
-                        torch.as_tensor(adv[mask], dtype=torch.float32), trpo)
+                        torch.as_tensor(adv[mask], dtype=torch.float32), trpo, threads=run_threads())
     ret_var = returns[mask].var()
     explained = float(1 - (returns[mask] - values[mask]).var() / ret_var) if ret_var > 0 else float("nan")
     return {"train/mean_kl": stats.mean_kl, "train/linesearch_success": float(stats.linesearch_success),

@@ -1,0 +1,155 @@
+"""TRPO's passes over a batch in fixed row chunks on a thread pool, with a hand-written
+Fisher-vector product.
+
+Why: on the Ant's 100 000-step batches the conjugate-gradient Fisher-vector products were the
+largest cost of an outer iteration after the physics, and torch ran them on one core. Here
+
+* the batch is split into chunks of ``chunk_rows`` rows; each chunk is computed on one thread
+  and the partial sums are added in chunk order, so the result does not depend on how many
+  threads there are (a test checks);
+* the Fisher-vector product of the tanh MLP's mean is written out: the forward activations at
+  the update's starting parameters are computed once, then each product is one forward-mode pass
+  (J v) and one backward pass (J^T u) of plain matrix products, with nothing recorded for
+  autograd. For a state-independent Gaussian, F = (1/N) J^T diag(1/sigma^2) J for the mean
+  parameters and 2 I for the log-std (the Hessian of the mean KL at the old parameters; tests
+  compare it with double back-propagation).
+
+The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) in the last bits of
+float32 sums, so a run records which one it used.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from typing import Callable
+
+import torch
+from torch import nn
+
+from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def thread_pool(threads: int) -> ThreadPoolExecutor:
+    """One pool per thread count and process (torch releases the GIL inside its kernels)."""
+    if threads not in _POOLS:
+        _POOLS[threads] = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="goalgan-trpo")
+    return _POOLS[threads]
+
+
+class ChunkedBatch:
+    """A TRPO batch (inputs, actions, normalised advantages) split into fixed row chunks."""
+
+    def __init__(self, policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
+                 advantages: torch.Tensor, chunk_rows: int, threads: int) -> None:
+        self.policy, self.n = policy, obs.shape[0]
+        self.pool = thread_pool(max(1, threads))
+        self.obs = torch.split(obs, chunk_rows)
+        self.actions = torch.split(actions, chunk_rows)
+        self.adv = torch.split(advantages, chunk_rows)
+        self.linears = [m for m in policy.mean_net if isinstance(m, nn.Linear)]
+        hidden = [m for m in policy.mean_net if not isinstance(m, nn.Linear)]
+        if not all(isinstance(m, nn.Tanh) for m in hidden) or len(hidden) != len(self.linears) - 1:
+            raise ValueError("the chunked Fisher-vector product needs a tanh MLP (Linear, Tanh, ..., Linear)")
+        def old(i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+            with torch.no_grad():
+                mean, log_std = self._forward(i)
+                return mean, log_std, self.policy.log_prob(self.obs[i], self.actions[i])
+
+        self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(old)))
+
+    # ------------------------------------------------------------------ helpers
+    def map(self, fn: Callable[[int], object]) -> list:
+        """fn(chunk index) for every chunk, on the pool; results in chunk order."""
+        return list(self.pool.map(fn, range(len(self.obs))))
+
+    def _forward(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.policy(self.obs[i])
+
+    def _surrogate_sum(self, i: int) -> torch.Tensor:
+        ratio = torch.exp(self.policy.log_prob(self.obs[i], self.actions[i]) - self.old_logp[i])
+        return -(ratio * self.adv[i]).sum()
+
+    def _kl_sum(self, i: int) -> torch.Tensor:
+        mean, log_std = self._forward(i)
+        return gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std).sum()
+
+    # ------------------------------------------------------------------ TRPO's quantities
+    def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
+        """Surrogate loss -mean(ratio * A) and its gradient at the current parameters."""
+
+        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
+            loss = self._surrogate_sum(i) / self.n
+            grads = torch.autograd.grad(loss, params)
+            return loss.detach(), torch.cat([g.reshape(-1) for g in grads])
+
+        parts = self.map(part)
+        loss, grad = parts[0]
+        for other_loss, other_grad in parts[1:]:
+            loss, grad = loss + other_loss, grad + other_grad
+        return float(loss), grad
+
+    def loss_and_kl(self) -> tuple[float, float]:
+        """Surrogate loss and mean KL(old || current) without gradients (the line search)."""
+        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
+            with torch.no_grad():  # grad mode is per thread: set it in the worker
+                return self._surrogate_sum(i), self._kl_sum(i)
+
+        parts = self.map(part)
+        loss, kl = parts[0]
+        for other_loss, other_kl in parts[1:]:
+            loss, kl = loss + other_loss, kl + other_kl
+        return float(loss) / self.n, float(kl) / self.n
+
+    def fisher_product(self, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
+        """F v at the current parameters (call before changing them): the closed form above."""
+        weights = [m.weight.detach() for m in self.linears]
+        biases = [m.bias.detach() for m in self.linears]
+        shapes = [(w.shape, b.shape) for w, b in zip(weights, biases)]
+        sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
+        n_mean = sum(sizes)
+        learn_std = self.policy.log_std.requires_grad
+        scale = torch.exp(-2 * self.policy.log_std.detach()) / self.n
+
+        def activations(i: int) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+            h, hs, slopes = self.obs[i], [self.obs[i]], []
+            with torch.no_grad():
+                for w, b in zip(weights[:-1], biases[:-1]):
+                    h = torch.tanh(torch.addmm(b, h, w.T))
+                    hs.append(h)
+                    slopes.append(1 - h * h)
+            return hs, slopes
+
+        cache = self.map(activations)
+
+        def chunk_product(i: int, tangents: list[tuple[torch.Tensor, torch.Tensor]]) -> list[torch.Tensor]:
+            hs, slopes = cache[i]
+            with torch.no_grad():
+                jv = None  # forward mode: d mean = J v, layer by layer
+                for layer, (dw, db) in enumerate(tangents):
+                    z = torch.addmm(db, hs[layer], dw.T)
+                    if jv is not None:
+                        z.addmm_(jv, weights[layer].T)
+                    jv = z * slopes[layer] if layer < len(slopes) else z
+                g = jv * scale  # diag(1/sigma^2) / N
+                out = []
+                for layer in reversed(range(len(weights))):  # backward: J^T g
+                    out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
+                    if layer > 0:
+                        g = (g @ weights[layer]) * slopes[layer - 1]
+            return out[::-1]
+
+        def product(v: torch.Tensor) -> torch.Tensor:
+            parts = torch.split(v[:n_mean], sizes)
+            tangents = [(parts[2 * k].reshape(w), parts[2 * k + 1].reshape(b)) for k, (w, b) in enumerate(shapes)]
+            per_chunk = self.map(lambda i: chunk_product(i, tangents))
+            total = per_chunk[0]
+            for other in per_chunk[1:]:
+                total = [a + b for a, b in zip(total, other)]
+            pieces = [torch.cat(total)]
+            if learn_std:
+                pieces.append(2.0 * v[n_mean:])
+            return torch.cat(pieces) + damping * v
+
+        return product
