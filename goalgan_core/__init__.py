@@ -17,7 +17,7 @@ from goalgan_core.profiles import build_config
 
 def load_policy(run_dir):
     """The trained policy of a run directory, with a numpy ``act(observation, goal)``."""
-    from goalgan_core.results import load_policy as _load
+    from goalgan_core.learner.checkpoint import load_policy as _load
 
     return _load(run_dir)
 

@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override a config value, e.g. --set trpo.max_kl=0.02 (repeatable)")
     run.add_argument("--out", required=True, help="run directory to create (or to continue with --resume)")
     run.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    _add_stop_arguments(run)
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     study = sub.add_parser("study", help="run a point-mass grid (envs x methods x seeds) and draw quick-look figures "
                                          "(the paper's figures: goalgan figures)")
@@ -60,6 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--dry-run", action="store_true", help="print the runs and their projected cost, run nothing")
     sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                        help="override a config value in every run (repeatable)")
+    sweep.add_argument("--threads", type=int, default=None,
+                       help="threads per run (physics and TRPO; a Ray task asks for this many CPUs); "
+                            "default: the cores / --jobs locally, 1 on Ray")
+    _add_stop_arguments(sweep)
     sweep.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
     figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
@@ -70,6 +75,24 @@ def build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
     return parser
+
+
+def _add_stop_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--until-iteration", type=int, default=None, metavar="K",
+                        help="stop once K outer iterations are done (continue later with --resume)")
+    parser.add_argument("--stop-after-minutes", type=float, default=None, metavar="M",
+                        help="start no outer iteration that would end more than M minutes from now "
+                             "(continue later with --resume)")
+
+
+def _stop_condition(args: argparse.Namespace) -> tuple[int | None, float | None]:
+    """(until_iteration, deadline as a time.time() value) from the stop arguments."""
+    if args.until_iteration is not None and args.until_iteration < 0:
+        raise ConfigError(f"--until-iteration {args.until_iteration} must be >= 0")
+    if args.stop_after_minutes is not None and not args.stop_after_minutes > 0:
+        raise ConfigError(f"--stop-after-minutes {args.stop_after_minutes} must be > 0")
+    deadline = None if args.stop_after_minutes is None else time.time() + 60.0 * args.stop_after_minutes
+    return args.until_iteration, deadline
 
 
 def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
@@ -114,10 +137,16 @@ def _run(args: argparse.Namespace) -> int:
     from goalgan_core.envs.registry import make_task
 
     make_task(cfg.env, cfg.eval)  # a bad maze file or env setting fails before the run directory exists
-    metrics = run_experiment(cfg, args.out, resume=args.resume, progress=not args.no_progress)
+    until, deadline = _stop_condition(args)
+    metrics = run_experiment(cfg, args.out, resume=args.resume, progress=not args.no_progress,
+                             until_iteration=until, deadline=deadline)
     last = metrics.iloc[-1]
-    print(f"{args.out}: {int(last['outer_iteration'])} outer iterations, coverage {last['coverage']:.3f}, "
+    done = int(last["outer_iteration"])
+    print(f"{args.out}: {done} outer iterations, coverage {last['coverage']:.3f}, "
           f"{int(last['env_steps'])} env steps, {last['wall_time_s']:.1f} s")
+    if done < cfg.run.outer_iterations:
+        print(f"{args.out}: stopped at {done} of {cfg.run.outer_iterations} outer iterations; "
+              f"continue with the same command and --resume")
     return 0
 
 
@@ -163,11 +192,16 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"sweep: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.executor} executor, "
           f"{args.jobs} at a time -> {args.out}")
     start = time.perf_counter()
+    until, deadline = _stop_condition(args)
+    if args.threads is not None and args.threads < 1:
+        raise ConfigError(f"--threads {args.threads} must be >= 1")
     report = sweep.run_sweep(specs, args.scale, args.profile, args.out, args.executor, args.jobs, args.ray_address,
-                             progress=not args.no_progress, overrides=overrides)
+                             progress=not args.no_progress, overrides=overrides, threads=args.threads,
+                             until_iteration=until, deadline=deadline)
     print(f"\nbudget ({time.perf_counter() - start:.0f} s wall for this sweep):")
     sweep.print_table(sweep.budget_table(specs, args.scale, args.profile, args.out))
-    print(f"{len(report.done)} run, {len(report.skipped)} already complete, {len(report.failed)} failed")
+    print(f"{len(report.done)} run, {len(report.stopped)} stopped by the stop condition (continue: the same "
+          f"command), {len(report.skipped)} already complete, {len(report.failed)} failed")
     for spec, error in report.failed:
         print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)
     return 1 if report.failed else 0

@@ -171,13 +171,16 @@ class Experiment:
 
 
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
-                   progress: bool = False, stop_after: int | None = None,
+                   progress: bool = False, until_iteration: int | None = None, deadline: float | None = None,
                    on_iteration: Callable[[dict[str, Any]], None] | None = None) -> pd.DataFrame:
     """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
 
-    ``stop_after`` ends the process after that many outer iterations in total, as an
-    interruption would (used to test resuming). ``on_iteration(row)`` is called after each
-    stored iteration (sweeps use it for heartbeats and progress). Returns the metrics table.
+    Stop conditions, for runs longer than one stretch of work (continue them with
+    ``resume=True``, on this machine or another): ``until_iteration`` stops once that many outer
+    iterations are done in total; ``deadline`` (a ``time.time()`` value) starts no iteration that
+    the last one's duration says would end after it. A run continued this way ends bit-identical
+    to an uninterrupted one (tested). ``on_iteration(row)`` is called after each stored
+    iteration (sweeps use it for heartbeats and progress). Returns the metrics table.
     """
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
@@ -194,7 +197,8 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
         rows.append(exp.start())
         if store is not None:
             _save_iteration(store, exp, rows, first=True)
-    total = cfg.run.outer_iterations if stop_after is None else min(stop_after, cfg.run.outer_iterations)
+    total = cfg.run.outer_iterations if until_iteration is None else min(until_iteration, cfg.run.outer_iterations)
+    last_duration = 0.0
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -203,7 +207,11 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
                    unit="itr", dynamic_ncols=True)
         bar.set_postfix(coverage=f"{rows[-1]['coverage']:.3f}")
     while exp.iteration < total:
+        if deadline is not None and time.time() + last_duration > deadline:
+            break
+        started = time.time()
         rows.append(exp.step())
+        last_duration = time.time() - started
         if store is not None:
             _save_iteration(store, exp, rows)
         if on_iteration is not None:

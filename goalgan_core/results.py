@@ -254,25 +254,3 @@ def _first_difference(a: dict, b: dict, prefix: str = "") -> str:
         elif va != vb:
             return f"{prefix}{key}: stored {va!r}, given {vb!r}"
     return ""
-
-
-def load_policy(run_dir: str | Path, iteration: int | None = None):
-    """The policy of a run (the latest checkpoint, or the one of ``iteration``) as a NumpyPolicy."""
-    import torch
-
-    from goalgan_core.learner.policy import GaussianMLPPolicy, NumpyPolicy
-
-    store = RunStore(run_dir)
-    store.read_manifest()
-    checkpoints = store.policy_checkpoints()
-    if iteration is not None:
-        checkpoints = [p for p in checkpoints if p.stem == f"policy_iter_{iteration:04d}"]
-    if not checkpoints:
-        raise ResultsError(f"{store.dir} has no policy checkpoint{'' if iteration is None else f' for iteration {iteration}'}")
-    try:
-        saved = torch.load(checkpoints[-1], weights_only=False)
-    except Exception as err:
-        raise ResultsError(f"{checkpoints[-1]} is corrupt ({err.__class__.__name__})") from None
-    policy = GaussianMLPPolicy(**saved["spec"])
-    policy.load_state_dict(saved["weights"])
-    return NumpyPolicy(policy)

@@ -34,6 +34,7 @@ import pandas as pd
 
 from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.results import RunStore, atomic_write_bytes
+from goalgan_core.threads import THREADS_VAR
 
 EXECUTORS = ("local", "ray")
 
@@ -159,9 +160,11 @@ class RunLock:
 
 
 def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
-                overrides: Optional[dict[str, str]] = None) -> dict:
-    """Run (or finish) one run under its lock. Returns {'status': done|skipped|busy|failed, ...}.
-    ``overrides`` are ``--set`` values applied to every run of the sweep."""
+                overrides: Optional[dict[str, str]] = None, until_iteration: Optional[int] = None,
+                deadline: Optional[float] = None) -> dict:
+    """Run (or finish) one run under its lock. Returns {'status': done|stopped|skipped|busy|failed,
+    ...}. ``overrides`` are ``--set`` values applied to every run of the sweep; ``until_iteration``
+    and ``deadline`` are the stop conditions of ``run_experiment`` ('stopped': not finished)."""
     import torch
 
     from goalgan_core.experiment import run_experiment
@@ -186,7 +189,8 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
             print(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} pid {os.getpid()} on {socket.gethostname()}: "
                   f"{spec.task} {spec.method} seed {spec.seed} ({scale}, {profile})", flush=True)
             try:
-                run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration)
+                metrics = run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration,
+                                         until_iteration=until_iteration, deadline=deadline)
             except BaseException:
                 traceback.print_exc()
                 atomic_write_bytes(out / "error.txt", traceback.format_exc().encode())
@@ -195,6 +199,8 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                 _add_budget(out, time.process_time() - cpu0, time.perf_counter() - wall0)
         with contextlib.suppress(FileNotFoundError):
             (out / "error.txt").unlink()
+        if int(metrics["outer_iteration"].iloc[-1]) < total:
+            return {"status": "stopped"}
         return {"status": "done"}
     except Exception as err:
         last = str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__
@@ -220,25 +226,28 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _share_cores(threads: int) -> None:
-    """Worker start-up: runs side by side split the cores, so each steps its Ant physics on
-    ``threads`` threads (unless the user set GOALGAN_THREADS); speed only."""
-    os.environ.setdefault("GOALGAN_THREADS", str(threads))
+def _share_cores(threads: int, explicit: bool) -> None:
+    """Worker start-up: runs side by side split the cores, so each steps its physics and TRPO on
+    ``threads`` threads (unless the user set GOALGAN_THREADS and no --threads); speed only."""
+    if explicit:
+        os.environ[THREADS_VAR] = str(threads)
+    else:
+        os.environ.setdefault(THREADS_VAR, str(threads))
 
 
 class LocalExecutor:
     """A process pool sized to the cores; each run in a fresh (spawned) process."""
 
-    def __init__(self, jobs: int) -> None:
+    def __init__(self, jobs: int, threads: Optional[int] = None) -> None:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                                         max_tasks_per_child=1, initializer=_share_cores,
-                                        initargs=(max(1, _cores() // jobs),))
+                                        initargs=(threads or max(1, _cores() // jobs), threads is not None))
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
-        return self.pool.submit(execute_run, spec, scale, profile, root, overrides)
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None)):
+        return self.pool.submit(execute_run, spec, scale, profile, root, overrides, *stop)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -256,11 +265,18 @@ class LocalExecutor:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
-class RayExecutor:
-    """Each run a Ray task (one CPU). ``address``: an existing cluster ('auto' or host:port);
-    None starts a local Ray instance with ``jobs`` CPUs."""
+def ray_task_options(threads: int) -> dict:
+    """Ray resources of one run: as many CPUs as the threads it steps its physics and TRPO on,
+    and those threads set in the task's environment (Ray places the task on a node with that
+    many free CPUs, so runs sharing a node never oversubscribe it)."""
+    return {"num_cpus": threads, "max_retries": 0, "runtime_env": {"env_vars": {THREADS_VAR: str(threads)}}}
 
-    def __init__(self, jobs: int, address: Optional[str]) -> None:
+
+class RayExecutor:
+    """Each run a Ray task of ``threads`` CPUs (``ray_task_options``). ``address``: an existing
+    cluster ('auto' or host:port); None starts a local Ray instance with ``jobs`` x ``threads`` CPUs."""
+
+    def __init__(self, jobs: int, address: Optional[str], threads: Optional[int] = None) -> None:
         try:
             import ray
         except ImportError:
@@ -270,12 +286,11 @@ class RayExecutor:
             if address:
                 ray.init(address=address, log_to_driver=False)
             else:
-                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        self.remote = ray.remote(num_cpus=1, max_retries=0,
-                                 runtime_env={"env_vars": {"GOALGAN_THREADS": "1"}})(execute_run)
+                ray.init(num_cpus=jobs * (threads or 1), include_dashboard=False, log_to_driver=False)
+        self.remote = ray.remote(**ray_task_options(threads or 1))(execute_run)
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None):
-        return self.remote.remote(spec, scale, profile, root, overrides)
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None)):
+        return self.remote.remote(spec, scale, profile, root, overrides, *stop)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
         if not handles:
@@ -297,14 +312,18 @@ class RayExecutor:
 class SweepReport:
     done: list[RunSpec] = field(default_factory=list)
     skipped: list[RunSpec] = field(default_factory=list)
+    stopped: list[RunSpec] = field(default_factory=list)
     failed: list[tuple[RunSpec, str]] = field(default_factory=list)
 
 
 def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path, executor: str = "local",
               jobs: int = 2, ray_address: Optional[str] = None, log: Callable[[str], None] = print,
               progress: bool = True, retry_busy_after: float = 2.0, refresh: float = 10.0,
-              overrides: Optional[dict[str, str]] = None) -> SweepReport:
-    """Run every spec not yet complete in ``out``; see the module docstring."""
+              overrides: Optional[dict[str, str]] = None, threads: Optional[int] = None,
+              until_iteration: Optional[int] = None, deadline: Optional[float] = None) -> SweepReport:
+    """Run every spec not yet complete in ``out``; see the module docstring. ``threads``: per
+    run (default: the cores / jobs locally, 1 on Ray). ``until_iteration`` and ``deadline`` are
+    each run's stop conditions (``run_experiment``); after the deadline no run is started."""
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
     if jobs < 1:
@@ -312,7 +331,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     root = str(Path(out).resolve())
     # validate every config before starting anything
     totals = {spec: config_of(spec, scale, profile, overrides).run.outer_iterations for spec in specs}
-    pool = LocalExecutor(jobs) if executor == "local" else RayExecutor(jobs, ray_address)
+    pool = LocalExecutor(jobs, threads) if executor == "local" else RayExecutor(jobs, ray_address, threads)
+    stop = (until_iteration, deadline)
     report = SweepReport()
     queue = list(specs)
     running: dict = {}
@@ -323,6 +343,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
             now = time.time()
             queue += [s for t, s in busy if now - t >= retry_busy_after]
             busy = [(t, s) for t, s in busy if now - t < retry_busy_after]
+            if deadline is not None and time.time() >= deadline:
+                report.stopped += queue + [s for _, s in busy]  # not started: past the deadline
+                queue, busy = [], []
             while queue and len(running) < jobs:
                 spec = queue.pop(0)
                 path = run_dir(Path(root), scale, profile, spec)
@@ -331,7 +354,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 elif _complete(path, totals[spec]):
                     report.skipped.append(spec)
                 else:
-                    running[pool.submit(spec, scale, profile, root, overrides)] = spec
+                    running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
                 log(status_line(report, running.values(), busy, root, scale, profile))
                 last_line = time.time()
@@ -347,6 +370,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 if status == "done":
                     report.done.append(spec)
                     log(f"done    {_name(spec)}: coverage {_last_coverage(root, scale, profile, spec)}")
+                elif status == "stopped":
+                    report.stopped.append(spec)
+                    log(f"stopped {_name(spec)} by the stop condition: continue with the same command")
                 elif status == "skipped":
                     report.skipped.append(spec)
                 elif status == "busy":  # another process holds its lock: retry later

@@ -241,6 +241,6 @@ def test_every_method_runs_on_the_n_dim_point_mass(method):
 def test_teachers_with_state_resume_to_the_same_result(method, tmp_path):
     cfg = build_config("point-nd", method, seed=1, scale="smoke", dim=2)
     full = run_experiment(cfg, tmp_path / "full").drop(columns=["wall_time_s"])
-    run_experiment(cfg, tmp_path / "cut", stop_after=2)
+    run_experiment(cfg, tmp_path / "cut", until_iteration=2)
     resumed = run_experiment(cfg, tmp_path / "cut", resume=True).drop(columns=["wall_time_s"])
     pd.testing.assert_frame_equal(full, resumed)

@@ -33,7 +33,7 @@ def test_same_config_and_seed_give_identical_metrics(smoke_cfg, tmp_path):
 
 def test_interrupted_run_resumes_to_the_same_result(smoke_cfg, tmp_path):
     full = run_experiment(smoke_cfg, tmp_path / "full")
-    run_experiment(smoke_cfg, tmp_path / "cut", stop_after=2)
+    run_experiment(smoke_cfg, tmp_path / "cut", until_iteration=2)
     assert len(RunStore(tmp_path / "cut").read_metrics()) == 3  # iterations 0, 1, 2
     resumed = run_experiment(smoke_cfg, tmp_path / "cut", resume=True)
     pd.testing.assert_frame_equal(_metrics(full), _metrics(resumed))
@@ -41,8 +41,39 @@ def test_interrupted_run_resumes_to_the_same_result(smoke_cfg, tmp_path):
     pd.testing.assert_frame_equal(_metrics(stored), _metrics(full))
 
 
+def _run_files(path):
+    """Every file of a run directory (bytes), metrics without their wall-clock column."""
+    files = {f.relative_to(path).as_posix(): f.read_bytes() for f in sorted(path.rglob("*"))
+             if f.is_file() and f.name not in ("metrics.parquet", "timing.parquet")}
+    return files, _metrics(RunStore(path).read_metrics())
+
+
+@pytest.mark.parametrize("env", ["point-maze", "ant-maze"])
+def test_a_run_in_chunks_ends_bit_identical_to_an_uninterrupted_one(env, tmp_path, capsys):
+    from goalgan_core.cli import main
+
+    args = ["run", "--env", env, "--scale", "smoke", "--profile", "code", "--seed", "1", "--no-progress"]
+    assert main(args + ["--out", str(tmp_path / "full")]) == 0
+    assert main(args + ["--out", str(tmp_path / "cut"), "--until-iteration", "1"]) == 0
+    assert "stopped at 1 of " in capsys.readouterr().out
+    assert main(args + ["--out", str(tmp_path / "cut"), "--resume", "--until-iteration", "2"]) == 0
+    assert main(args + ["--out", str(tmp_path / "cut"), "--resume"]) == 0
+    full, cut = _run_files(tmp_path / "full"), _run_files(tmp_path / "cut")
+    assert full[0].keys() == cut[0].keys() and all(full[0][k] == cut[0][k] for k in full[0] if k != "config.json")
+    pd.testing.assert_frame_equal(full[1], cut[1])
+
+
+def test_a_deadline_starts_no_iteration_that_would_end_after_it(smoke_cfg, tmp_path):
+    import time
+
+    metrics = run_experiment(smoke_cfg, tmp_path / "r", deadline=time.time() - 1)
+    assert list(metrics["outer_iteration"]) == [0]  # iteration 0 is measured, no outer iteration started
+    resumed = run_experiment(smoke_cfg, tmp_path / "r", resume=True)
+    pd.testing.assert_frame_equal(_metrics(resumed), _metrics(run_experiment(smoke_cfg)))
+
+
 def test_resume_drops_metrics_rows_past_the_saved_state(smoke_cfg, tmp_path):
-    run_experiment(smoke_cfg, tmp_path / "r", stop_after=2)
+    run_experiment(smoke_cfg, tmp_path / "r", until_iteration=2)
     store = RunStore(tmp_path / "r")
     rows = store.read_metrics().to_dict("records")
     store.write_metrics(rows + [dict(rows[-1], outer_iteration=3, coverage=-1.0)])  # a row without state
@@ -84,7 +115,7 @@ def _files(root):
 
 def test_same_config_and_seed_give_byte_identical_run_directories(smoke_cfg, tmp_path):
     run_experiment(smoke_cfg, tmp_path / "a")
-    run_experiment(smoke_cfg, tmp_path / "b", stop_after=2)
+    run_experiment(smoke_cfg, tmp_path / "b", until_iteration=2)
     run_experiment(smoke_cfg, tmp_path / "b", resume=True)  # interrupted and resumed
     a, b = _files(tmp_path / "a"), _files(tmp_path / "b")
     assert set(a) == set(b)
@@ -92,3 +123,31 @@ def test_same_config_and_seed_give_byte_identical_run_directories(smoke_cfg, tmp
     assert differing == ["timing.parquet"]  # wall-clock times only
     metrics = RunStore(tmp_path / "b").read_metrics()
     assert "wall_time_s" in metrics and metrics["wall_time_s"].is_monotonic_increasing
+
+
+ENV_IDS_AND_RUNS = [("goalgan/PointMaze-v0", "point-maze", {}), ("goalgan/MultiPathMaze-v0", "multi-path-maze", {}),
+                    ("goalgan/Maze-v0", "maze", {"maze_file": "MAZE"}), ("goalgan/PointND-v0", "point-nd", {"dim": 3}),
+                    ("goalgan/FreeAnt-v0", "free-ant", {}), ("goalgan/AntMaze-v0", "ant-maze", {})]
+
+
+@pytest.mark.parametrize("profile", ["code", "supplement"])
+@pytest.mark.parametrize("env_id, env, kwargs", ENV_IDS_AND_RUNS, ids=[e[0] for e in ENV_IDS_AND_RUNS])
+def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kwargs, profile, tmp_path):
+    import gymnasium
+
+    if "maze_file" in kwargs:
+        maze = tmp_path / "maze.txt"
+        maze.write_text("#####\n#...#\n###.#\n#S..#\n#####\n")
+        kwargs = {"maze_file": str(maze)}
+    cfg = build_config(env, "uniform", seed=0, scale="smoke", profile=profile, overrides={"run.outer_iterations": "1"},
+                       **kwargs)
+    run_experiment(cfg, tmp_path / "run")
+    policy = goalgan_core.load_policy(tmp_path / "run")
+    gym_env = gymnasium.make(env_id, **kwargs)
+    obs, _ = gym_env.reset(seed=0)
+    for _ in range(3):
+        action = policy.act(obs["observation"], obs["desired_goal"])
+        assert action.shape == gym_env.action_space.shape and np.isfinite(action).all()
+        obs, *_ = gym_env.step(action)
+    batch = policy.act(np.stack([obs["observation"]] * 4), np.stack([obs["desired_goal"]] * 4))
+    assert batch.shape == (4, *gym_env.action_space.shape)

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from goalgan_core.config import TRPOConfig
+from goalgan_core.config import EnvConfig, TRPOConfig
+from goalgan_core.envs import make_task
 from goalgan_core.learner.baseline import LinearFeatureBaseline, linear_features
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.gae import gae_advantages
@@ -103,14 +104,17 @@ def test_trpo_step_improves_surrogate_within_kl_bound():
 
 def test_numpy_actor_matches_torch_mean():
     torch.manual_seed(1)
-    policy = GaussianMLPPolicy(4, 2, (8, 8))
-    x = np.random.default_rng(0).normal(size=(10, 4))
+    task = make_task(EnvConfig(name="point-maze"))  # observation: position and velocity (4), goal 2
+    policy = GaussianMLPPolicy(6, 2, (8, 8))
+    x = np.random.default_rng(0).normal(size=(10, 6))
     with torch.no_grad():
         expected = policy(torch.as_tensor(x, dtype=torch.float32))[0].numpy()
     np.testing.assert_allclose(policy.numpy_actor()(x, None), expected, rtol=1e-5, atol=1e-6)
-    wrapped = NumpyPolicy(policy)
-    np.testing.assert_allclose(wrapped.act(x[0, :2], x[0, 2:]), expected[0], rtol=1e-5, atol=1e-6)
-    assert wrapped.act(x[:, :2], x[:, 2:]).shape == (10, 2)
+    wrapped = NumpyPolicy(policy, task)
+    np.testing.assert_allclose(wrapped.act(x[0, :4], x[0, 4:]), expected[0], rtol=1e-5, atol=1e-6)
+    assert wrapped.act(x[:, :4], x[:, 4:]).shape == (10, 2)
+    with pytest.raises(ValueError, match="this policy takes 6"):
+        wrapped.act(x[0, :3], x[0, 4:])
 
 
 def test_linear_baseline_fits_linear_targets_exactly():
@@ -123,3 +127,40 @@ def test_linear_baseline_fits_linear_targets_exactly():
     np.testing.assert_array_equal(baseline.predict(obs, t), 0)  # unfitted: zero
     baseline.fit(obs, t, target)
     np.testing.assert_allclose(baseline.predict(obs, t), target, atol=1e-5)
+
+
+def _trpo_batch(n=3000, seed=0):
+    rng = np.random.default_rng(seed)
+    obs = torch.as_tensor(rng.normal(size=(n, 7)), dtype=torch.float32)
+    actions = torch.as_tensor(rng.normal(size=(n, 3)), dtype=torch.float32)
+    adv = torch.as_tensor(rng.normal(size=n), dtype=torch.float32)
+    return obs, actions, adv
+
+
+@pytest.mark.parametrize("learn_std", [True, False])
+def test_chunked_fisher_product_is_the_hessian_of_the_mean_kl(learn_std):
+    from goalgan_core.learner.chunked import ChunkedBatch
+
+    torch.manual_seed(0)
+    policy = GaussianMLPPolicy(7, 3, (16, 16), init_std=0.7, learn_std=learn_std)
+    obs, actions, adv = _trpo_batch()
+    reference = kl_hessian_product(policy, obs, damping=0.1)  # double back-propagation
+    product = ChunkedBatch(policy, obs, actions, adv, chunk_rows=1000, threads=2).fisher_product(0.1)
+    v = torch.as_tensor(np.random.default_rng(1).normal(size=sum(p.numel() for p in policy.trainable_parameters())),
+                        dtype=torch.float32)
+    np.testing.assert_allclose(product(v).numpy(), reference(v).numpy(), rtol=1e-4, atol=1e-6)
+
+
+def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch():
+    obs, actions, adv = _trpo_batch(n=5000)
+    results = {}
+    for name, chunk_rows, threads in [("whole", 0, 1), ("one", 1024, 1), ("two", 1024, 2), ("three", 1024, 3)]:
+        torch.manual_seed(0)
+        policy = GaussianMLPPolicy(7, 3, (16, 16))
+        stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows), threads=threads)
+        results[name] = (torch.nn.utils.parameters_to_vector(policy.parameters()).detach().numpy(), stats)
+    for name in ("two", "three"):  # bit-identical: fixed chunks, partial sums added in chunk order
+        np.testing.assert_array_equal(results[name][0], results["one"][0])
+        assert results[name][1] == results["one"][1]
+    np.testing.assert_allclose(results["one"][0], results["whole"][0], rtol=1e-4, atol=1e-5)
+    assert results["one"][1].linesearch_success and results["one"][1].mean_kl <= TRPOConfig().max_kl

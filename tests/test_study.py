@@ -10,7 +10,7 @@ def test_study_runs_reuses_and_resumes(tmp_path):
     specs = [RunSpec("point-nd", "uniform", 0, dim=2), RunSpec("point-nd", "goal-gan", 0, dim=2)]
     # an interrupted run of the second spec
     cfg = build_config("point-nd", "goal-gan", 0, "smoke", "code", dim=2)
-    run_experiment(cfg, run_dir(tmp_path, "smoke", "code", specs[1]), stop_after=1)
+    run_experiment(cfg, run_dir(tmp_path, "smoke", "code", specs[1]), until_iteration=1)
     logs = []
     assert run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append) == []
     assert len(logs) == 2

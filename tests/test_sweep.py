@@ -127,3 +127,35 @@ def test_ray_executor_gives_the_local_results(reference, tmp_path):
         ray.shutdown()
     assert len(report.done) == len(GRID) and not report.failed
     assert result_files(tmp_path) == result_files(reference)
+
+
+def test_a_sweep_stopped_by_its_stop_condition_continues_to_the_uninterrupted_results(reference, tmp_path, capsys):
+    assert main(sweep_command(tmp_path)[3:] + ["--until-iteration", "2"]) == 0
+    assert "4 stopped by the stop condition" in capsys.readouterr().out
+    for spec in GRID:
+        assert RunStore(run_dir(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 2
+    assert main(sweep_command(tmp_path)[3:]) == 0
+    assert result_files(tmp_path) == result_files(reference)
+
+
+def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
+    report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
+                       deadline=time.time() - 1)
+    assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))
+
+
+def test_ray_tasks_get_the_cpus_and_threads_they_ask_for():
+    ray = pytest.importorskip("ray")
+    from goalgan_core.sweep import ray_task_options
+    from goalgan_core.threads import THREADS_VAR
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        @ray.remote
+        def probe():
+            return ray.get_runtime_context().get_assigned_resources().get("CPU"), os.environ.get(THREADS_VAR)
+
+        assert ray.get(probe.options(**ray_task_options(2)).remote()) == (2.0, "2")
+        assert ray.get(probe.options(**ray_task_options(1)).remote()) == (1.0, "1")
+    finally:
+        ray.shutdown()

@@ -290,13 +290,14 @@ class AntTask(GoalTask):
         extra = 3 if self.obs_extras == "supplement" else (2 if self.maze is None else 0)
         return self.obs_dim + self.goal_dim + extra
 
-    def policy_input(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        parts = [self.observe(state), goal]
+    def observation_input(self, observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        achieved = observation[:, -3:-1]  # the centre of mass's x, y: f(s), the observation's end
+        parts = [observation, goal]
         if self.obs_extras == "supplement":
-            to_goal = goal - self.achieved_goal(state)
+            to_goal = goal - achieved
             parts += [to_goal, np.linalg.norm(to_goal, axis=1, keepdims=True)]
         elif self.maze is None:
-            parts.append(self.achieved_goal(state))
+            parts.append(achieved)
         return np.concatenate(parts, axis=1)
 
     # ------------------------------------------------------------------ goal space

@@ -57,9 +57,15 @@ class GoalTask(ABC):
         return self.obs_dim + self.goal_dim
 
     def policy_input(self, state: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """What the policy sees: the observation with the goal appended (tasks may add
-        goal-relative features, e.g. the Ant's vector to the goal)."""
-        return np.concatenate([self.observe(state), goal], axis=1)
+        """What the policy sees at ``state``: ``observation_input`` of its observation."""
+        return self.observation_input(self.observe(state), goal)
+
+    def observation_input(self, observation: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The policy input from an observation (as ``observe`` gives it, and as the gymnasium
+        env's ``observation["observation"]``) and the goal: the observation with the goal
+        appended. Tasks may add goal-relative features (the Ant's vector to the goal); doing it
+        here lets a trained policy act outside the training loop (``load_policy``)."""
+        return np.concatenate([observation, goal], axis=1)
 
     def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         """Success indicator: within epsilon of a *feasible* goal (SPEC §1.9 only_feasible)."""

@@ -97,11 +97,13 @@ def gaussian_kl(mean0: torch.Tensor, log_std0: torch.Tensor, mean1: torch.Tensor
 class NumpyPolicy:
     """A trained policy for users: ``act(observation, goal, deterministic=True)`` in numpy.
 
-    Takes one observation (1-D) or a batch (2-D) and returns actions of the same rank.
+    Takes one observation (1-D) or a batch (2-D), as the gymnasium env's
+    ``observation["observation"]``, and returns actions of the same rank. The task builds the
+    policy input from them (``GoalTask.observation_input``: the goal and any task extras).
     """
 
-    def __init__(self, policy: GaussianMLPPolicy) -> None:
-        self.policy = policy
+    def __init__(self, policy: GaussianMLPPolicy, task) -> None:
+        self.policy, self.task = policy, task
         self._act = policy.numpy_actor()
 
     def act(self, observation: np.ndarray, goal: np.ndarray, deterministic: bool = True,
@@ -109,7 +111,11 @@ class NumpyPolicy:
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         obs2 = np.atleast_2d(obs)
-        goal2 = np.broadcast_to(np.atleast_2d(np.asarray(goal, dtype=np.float64)), (len(obs2), self.policy.input_dim - obs2.shape[1]))
-        inputs = np.concatenate([obs2, goal2], axis=1)
+        goal2 = np.broadcast_to(np.atleast_2d(np.asarray(goal, dtype=np.float64)), (len(obs2), self.task.goal_dim))
+        inputs = self.task.observation_input(obs2, goal2)
+        if inputs.shape[1] != self.policy.input_dim:
+            raise ValueError(f"observation of width {obs2.shape[1]} gives a policy input of {inputs.shape[1]} values; "
+                             f"this policy takes {self.policy.input_dim} (an observation of the run's task: "
+                             f"{self.task.obs_dim} values)")
         action = self._act(inputs, None if deterministic else (rng or np.random.default_rng()))
         return action[0] if single else action

@@ -1,0 +1,36 @@
+"""Policy checkpoints of a run directory, loaded as a policy a user can step an env with.
+
+Next to the learner because it builds torch modules; the run store (``results``) stays readable
+without torch.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from goalgan_core.errors import ResultsError
+from goalgan_core.learner.policy import GaussianMLPPolicy, NumpyPolicy
+from goalgan_core.results import RunStore
+
+
+def load_policy(run_dir: str | Path, iteration: int | None = None) -> NumpyPolicy:
+    """The policy of a run (the latest checkpoint, or the one of ``iteration``), with its task:
+    ``act(observation, goal)`` takes the gymnasium env's observation and goal."""
+    import torch
+
+    from goalgan_core.envs.registry import make_task
+
+    store = RunStore(run_dir)
+    cfg = store.read_config()
+    checkpoints = store.policy_checkpoints()
+    if iteration is not None:
+        checkpoints = [p for p in checkpoints if p.stem == f"policy_iter_{iteration:04d}"]
+    if not checkpoints:
+        raise ResultsError(f"{store.dir} has no policy checkpoint{'' if iteration is None else f' for iteration {iteration}'}")
+    try:
+        saved = torch.load(checkpoints[-1], weights_only=False)
+    except Exception as err:
+        raise ResultsError(f"{checkpoints[-1]} is corrupt ({err.__class__.__name__})") from None
+    policy = GaussianMLPPolicy(**saved["spec"])
+    policy.load_state_dict(saved["weights"])
+    return NumpyPolicy(policy, make_task(cfg.env, cfg.eval))
