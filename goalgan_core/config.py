@@ -125,6 +125,11 @@ class TRPOConfig:
     n_envs: int = 128
     """Episodes stepped side by side in the batched collector (speed only, not results-relevant
     beyond the random stream)."""
+    overshoot: str = "slots"
+    """How a 'steps' batch ends. 'slots': episodes start while fewer than batch_size steps were
+    taken (up to one partial episode per slot over the budget); 'episode': they start only while
+    the steps taken plus the running episodes' remaining horizons are below it (less than one
+    episode over, as rllab's sampler; ``rollouts.collect``)."""
     chunk_rows: int = 0
     """0: TRPO's passes over a batch run on the whole batch at once; N > 0: in chunks of N rows
     on the run's threads with the hand-written Fisher-vector product (``learner.chunked``; same
@@ -143,6 +148,8 @@ class TRPOConfig:
         _check(self.batch_size >= 2, f"trpo.batch_size={self.batch_size} must be >= 2")
         _check(self.inner_iterations >= 1, f"trpo.inner_iterations={self.inner_iterations} must be >= 1")
         _check(self.n_envs >= 1, f"trpo.n_envs={self.n_envs} must be >= 1")
+        _check(self.overshoot in ("slots", "episode"),
+               f"trpo.overshoot={self.overshoot!r} is unknown; use 'slots' or 'episode'")
         _check(self.chunk_rows >= 0, f"trpo.chunk_rows={self.chunk_rows} must be >= 0 (0: whole batch)")
 
 

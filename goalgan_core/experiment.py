@@ -107,7 +107,7 @@ class Experiment:
         for _ in range(cfg.trpo.inner_iterations):
             batch = collect(self.task, self.policy.numpy_actor(), goals, schedule, self.rng,
                             budget=cfg.trpo.batch_size, unit=cfg.trpo.batch_unit, n_slots=cfg.trpo.n_envs,
-                            dist_reward_weight=cfg.env.dist_reward_weight)
+                            dist_reward_weight=cfg.env.dist_reward_weight, overshoot=cfg.trpo.overshoot)
             self.env_steps += batch.n_steps
             episodes.append(batch.episodes)
             updates.append(self.policy_update(batch))

@@ -40,7 +40,8 @@ def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
     Ant keeps the code's 64-64. Both: 500-step episodes, 400-step coverage episodes, 3 rollouts
     per test goal; the value baseline is the linear one (the code fits a Gaussian MLP for Free Ant).
     Speed (both): TRPO's passes in 8192-row chunks on the run's threads (``trpo.chunk_rows``), and
-    in ``code`` all 200 episodes of a 100 000-step batch side by side (``trpo.n_envs``).
+    in ``code`` all 200 episodes of a 100 000-step batch side by side (``trpo.n_envs``), the batch
+    ending less than one episode past 100 000 steps as rllab's sampler (``trpo.overshoot``).
     """
     maze = env == "ant-maze"
     common = {"env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64), "trpo.chunk_rows": 8192,
@@ -48,7 +49,7 @@ def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
               "goals.replay_on_policy": 10000 if maze else 0, "eval.n_rollouts": 3, "eval.cell_resolution": 4}
     if profile == "code":
         return {**common, "env.obs_extras": "rllab", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
-                "trpo.batch_size": 100000, "trpo.batch_unit": "steps", "trpo.n_envs": 200,
+                "trpo.batch_size": 100000, "trpo.batch_unit": "steps", "trpo.n_envs": 200, "trpo.overshoot": "episode",
                 "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
                 "goals.discriminator_leaky_slope": 0.1, "goals.gan_iterations": 250,
                 "goals.pretrain_iterations": 250, "goals.goal_noise": 0.5 if maze else 0.3,

@@ -82,12 +82,16 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
             n_slots: int = 128, record: bool = True, deterministic: bool = False,
             dist_reward_weight: float = 0.0, goal_horizons: np.ndarray | None = None,
             stop: Callable[[np.ndarray], np.ndarray] | None = None,
-            goal_success: bool = True) -> Batch | Episodes:
+            goal_success: bool = True, overshoot: str = "slots") -> Batch | Episodes:
     """Run complete episodes until ``budget`` episodes (or at least ``budget`` steps) are done.
 
-    ``record=False`` returns only the ``Episodes`` (evaluation). In 'steps' mode a new episode
-    starts while fewer than ``budget`` steps were taken, so the batch may exceed the budget by the
-    unfinished parts of the last episodes (at most one per slot).
+    ``record=False`` returns only the ``Episodes`` (evaluation). In 'steps' mode, with
+    ``overshoot='slots'`` a new episode starts while fewer than ``budget`` steps were taken, so
+    the batch may exceed the budget by the unfinished parts of the last episodes (at most one
+    per slot); with ``overshoot='episode'`` one starts only while the steps taken plus what the
+    running episodes may still take (their horizons) stay below the budget, so the batch holds
+    at least ``budget`` and fewer than ``budget + horizon`` steps, as rllab's sampler, which
+    runs whole episodes one after another until the budget is met.
 
     Options used by some baselines: ``dist_reward_weight`` w adds -w * ||f(s) - g|| to every
     step's reward (Uniform Sampling with L2 loss); ``goal_horizons`` gives each goal its own
@@ -123,6 +127,9 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
             slots = slots[: max(0, budget - started)]
         elif steps >= budget:
             return
+        elif overshoot == "episode":
+            committed = steps + int((slot_horizon[active] - t[active]).sum())
+            slots = slots[: max(0, -(-(budget - committed) // horizon))]
         ids = next_goals(len(slots))
         slots = slots[: len(ids)]
         if len(slots) == 0:

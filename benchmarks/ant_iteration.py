@@ -1,0 +1,213 @@
+"""One Ant outer iteration at the paper's budget against the physics floor, in one run.
+
+Times one outer iteration of Goal GAN (code profile, paper scale: 5 TRPO iterations of 100 000
+steps, labels, GAN, coverage of the test goals) after its iteration 0, split into
+
+* ``physics``      time inside the task's batched MuJoCo step (centre of mass included)
+* ``policy``       the policy's forward passes and action noise in the collector
+* ``bookkeeping``  the rest of the collector (policy inputs, success tests, recording)
+* ``trpo``         baseline fit, GAE and the TRPO updates
+* ``gan``          labels and the generator's update (GAN training, replay)
+* ``other``        what is left of the iteration
+(coverage rollouts count towards physics, policy and bookkeeping like the training rollouts),
+
+then measures the floor: raw ``mujoco.rollout`` of 128 open-loop ants with random controls
+(the untrained policy's control distribution) for as many env steps as the iteration took
+(training, coverage and teacher rollouts),
+on the same threads, in 500-step episodes from the reset pose. The ratio iteration / floor is
+the figure of merit (target <= 1.6).
+
+Run: ``python benchmarks/ant_iteration.py [--env ant-maze|free-ant] [--quick]``; writes
+benchmarks/ant_iteration_results.json (not with --quick, which only checks that it runs).
+Only public names are patched, so the same script times an older checkout
+(``PYTHONPATH=/path/to/checkout``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+import goalgan_core.experiment as experiment
+from goalgan_core.envs.ant import CTRL_LIMIT
+from goalgan_core.profiles import build_config
+
+try:
+    from goalgan_core.threads import run_threads
+except ImportError:  # an older checkout
+    from goalgan_core.envs.ant import default_threads as run_threads
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+class Timers:
+    """Accumulated seconds per phase, and wrappers that add to them."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+        self.stepped = 0  # rows given to the physics (older checkouts also stepped ended episodes)
+        self.first_collect_physics: float | None = None
+
+    def wrap(self, name: str, fn, count_rows: bool = False):
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds[name] += time.perf_counter() - start
+                if count_rows:
+                    self.stepped += len(args[0])
+
+        return timed
+
+
+def instrument(exp, timers: Timers) -> None:
+    physics = exp.task.physics
+    physics.step = timers.wrap("physics", physics.step, count_rows=True)
+    for name in ("centre_of_mass", "contacts_and_com"):  # older checkouts computed the CoM apart
+        if hasattr(physics, name):
+            setattr(physics, name, timers.wrap("physics", getattr(physics, name)))
+    policy = exp.policy
+    make_actor = policy.numpy_actor
+
+    def numpy_actor():
+        return timers.wrap("policy", make_actor())
+
+    policy.numpy_actor = numpy_actor
+    collect = timers.wrap("collect", experiment.collect)
+
+    def first_collect_noted(*args, **kwargs):
+        before = timers.seconds["physics"]
+        out = collect(*args, **kwargs)
+        if timers.first_collect_physics is None:
+            timers.first_collect_physics = timers.seconds["physics"] - before
+        return out
+
+    experiment.collect = first_collect_noted
+    import goalgan_core.evaluation as evaluation
+
+    evaluation.collect = timers.wrap("collect", evaluation.collect)
+    exp.policy_update = timers.wrap("trpo", exp.policy_update)
+    exp.label = timers.wrap("gan", exp.label)
+    exp.generator.update = timers.wrap("gan", exp.generator.update)
+
+
+def raw_rollout_seconds(model: mujoco.MjModel, init_state: np.ndarray, steps: int, threads: int) -> float:
+    """Seconds raw mujoco.rollout needs for ``steps`` env steps: 128 ants x 500 steps per call."""
+    ants, horizon = 128, 500
+    pool = mujoco.rollout.Rollout(nthread=threads)
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    state0 = np.tile(init_state, (ants, 1))
+    rng = np.random.default_rng(0)
+    pool.rollout(model, datas, state0, np.zeros((ants, 5, model.nu)))  # warm-up
+    elapsed, done = 0.0, 0
+    while done < steps:
+        n = min(horizon, -(-(steps - done) // ants))
+        ctrl = np.clip(rng.normal(size=(ants, n, model.nu)), -1, 1) * CTRL_LIMIT
+        start = time.perf_counter()
+        pool.rollout(model, datas, state0, ctrl)
+        elapsed += time.perf_counter() - start
+        done += ants * n
+    pool.close()
+    return elapsed * steps / done
+
+
+def episode_controls(batch) -> list[np.ndarray]:
+    """The control sequence of every episode of a TRPO batch (slots hold consecutive episodes)."""
+    controls = np.clip(batch.actions, -1, 1) * CTRL_LIMIT
+    out = []
+    for k in range(batch.active.shape[1]):
+        rows = np.nonzero(batch.active[:, k])[0]
+        ends = rows[batch.dones[rows, k]]
+        start = 0 if len(rows) == 0 else rows[0]
+        for end in ends:
+            out.append(controls[start:end + 1, k])
+            start = end + 1
+    return out
+
+
+def replay_seconds(model: mujoco.MjModel, init_state: np.ndarray, episodes: list[np.ndarray], threads: int) -> tuple[float, int]:
+    """Raw mujoco.rollout of the same episodes, open loop from the reset pose with their controls
+    (the physics is deterministic, so this simulates the same trajectories): 128 at a time."""
+    pool = mujoco.rollout.Rollout(nthread=threads)
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    elapsed, steps = 0.0, 0
+    episodes = sorted(episodes, key=len)
+    for i in range(0, len(episodes), 128):
+        group = episodes[i:i + 128]
+        horizon = max(len(e) for e in group)
+        ctrl = np.zeros((len(group), horizon, model.nu))
+        for j, e in enumerate(group):
+            ctrl[j, :len(e)] = e
+        start = time.perf_counter()
+        pool.rollout(model, datas, np.tile(init_state, (len(group), 1)), ctrl)
+        elapsed += time.perf_counter() - start
+        steps += sum(len(e) for e in group)
+    pool.close()
+    return elapsed, steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="ant-maze", choices=("ant-maze", "free-ant"))
+    parser.add_argument("--quick", action="store_true", help="smoke budget (a check that it runs)")
+    args = parser.parse_args()
+    cfg = build_config(env=args.env, method="goal-gan", seed=0, scale="smoke" if args.quick else "paper",
+                       profile="code")
+    exp = experiment.Experiment(cfg)
+    exp.start()
+    timers = Timers()
+    instrument(exp, timers)
+    batches = []
+    update = exp.policy_update
+
+    def keep_first_batch(batch):
+        batches.append(batch) if not batches else None
+        return update(batch)
+
+    exp.policy_update = keep_first_batch
+    before = exp.env_steps
+    start = time.perf_counter()
+    row = exp.step()
+    total = time.perf_counter() - start
+    env_steps = int(row["env_steps"] - before + row["eval_env_steps"] + row.get("teacher_env_steps_iter", 0))
+    s = timers.seconds
+    collect_rest = s["collect"] - s["physics"] - s["policy"]
+    phases = {"physics": s["physics"], "policy": s["policy"], "bookkeeping": collect_rest, "trpo": s["trpo"],
+              "gan": s["gan"], "other": total - s["collect"] - s["trpo"] - s["gan"]}
+    threads = run_threads()
+    init = np.empty(mujoco.mj_stateSize(exp.task.model, STATE))
+    init[:] = exp.task.reset_batch(1, None)[0, :len(init)]
+    floor = raw_rollout_seconds(exp.task.model, init, env_steps, threads)
+    batch = batches[0]
+    first_physics = timers.first_collect_physics
+    replay_s, replay_steps = replay_seconds(exp.task.model, init, episode_controls(batch), threads)
+    print(f"Ant outer iteration ({args.env}, code profile, {'smoke' if args.quick else 'paper'} budget, "
+          f"{threads} threads, {platform.machine()}, mujoco {mujoco.__version__}): {env_steps} env steps "
+          f"(training, coverage, teacher); {timers.stepped} ant-steps simulated")
+    for name, sec in phases.items():
+        print(f"  {name:12s} {sec:7.2f} s  {100 * sec / total:5.1f} %")
+    print(f"  {'iteration':12s} {total:7.2f} s")
+    print(f"  raw mujoco.rollout of the same steps: {floor:.2f} s -> iteration / floor = {total / floor:.2f}x "
+          f"(target <= 1.6x)")
+    print(f"  first TRPO batch ({replay_steps} steps): our physics {first_physics:.2f} s, raw mujoco.rollout "
+          f"replaying its episodes open loop {replay_s:.2f} s ({first_physics / replay_s:.2f}x); random controls "
+          f"{floor * replay_steps / env_steps:.2f} s")
+    out = {"env": args.env, "threads": threads, "env_steps": env_steps, "ant_steps_simulated": timers.stepped, "iteration_s": total,
+           "phases_s": phases, "raw_rollout_s": floor, "ratio": total / floor,
+           "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
+           "machine": platform.platform(), "mujoco": mujoco.__version__}
+    if not args.quick:
+        Path(__file__).with_name("ant_iteration_results.json").write_text(json.dumps(out, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
