@@ -28,6 +28,8 @@ bench: venv
 	$(VENV)/bin/python benchmarks/run.py
 	$(VENV)/bin/python benchmarks/sweep.py
 	$(VENV)/bin/python benchmarks/ant.py
+	$(VENV)/bin/python benchmarks/ant_iteration.py --env ant-maze
+	$(VENV)/bin/python benchmarks/ant_iteration.py --env free-ant
 
 clean-venv:
 	rm -rf $(VENV)

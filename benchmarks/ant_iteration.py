@@ -18,7 +18,7 @@ on the same threads, in 500-step episodes from the reset pose. The ratio iterati
 the figure of merit (target <= 1.6).
 
 Run: ``python benchmarks/ant_iteration.py [--env ant-maze|free-ant] [--quick]``; writes
-benchmarks/ant_iteration_results.json (not with --quick, which only checks that it runs).
+benchmarks/ant_iteration_<env>.json (not with --quick, which only checks that it runs).
 Only public names are patched, so the same script times an older checkout
 (``PYTHONPATH=/path/to/checkout``).
 """
@@ -206,7 +206,7 @@ def main() -> None:
            "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
            "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
-        Path(__file__).with_name("ant_iteration_results.json").write_text(json.dumps(out, indent=2) + "\n")
+        Path(__file__).with_name(f"ant_iteration_{args.env}.json").write_text(json.dumps(out, indent=2) + "\n")
 
 
 if __name__ == "__main__":
