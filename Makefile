@@ -18,7 +18,7 @@ test: venv
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
 
 figures: venv
-	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS) --figures paper_figures
+	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

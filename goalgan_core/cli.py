@@ -71,7 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
     figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")
     figs.add_argument("--jobs", type=int, default=2, help="runs computed in parallel when missing")
     figs.add_argument("--results", default="results", help="results tree (reused and resumed)")
-    figs.add_argument("--figures", default="paper_figures", help="where figures, executed notebooks and reports go")
+    figs.add_argument("--figures", default=None,
+                      help="where figures, executed notebooks and reports go (default: paper_figures/ at quick, "
+                           "paper_figures/<scale>/ at the other scales)")
+    rep = sub.add_parser("reproduce", help="recompute a stored run from its config and seed and compare its metrics")
+    rep.add_argument("run_dir")
+    rep.add_argument("--out", default=None, help="where the recomputed run goes (default: a temporary directory)")
+    rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
     return parser
@@ -118,6 +124,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "show":
             return _show(args)
+        if args.command == "reproduce":
+            return _reproduce(args)
         build_parser().print_help()
         return 2
     except GoalGANError as err:
@@ -217,6 +225,14 @@ def _figures(args: argparse.Namespace) -> int:
     for failure in failures:
         print(f"goalgan: error: figure failed: {failure}", file=sys.stderr)
     return 1 if failures else 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from goalgan_core.reproduce import reproduce
+
+    verdict = reproduce(args.run_dir, args.out, progress=not args.no_progress)
+    print(f"{args.run_dir}: {verdict} (recomputed run: {verdict.out_dir})")
+    return 0 if verdict.first_difference is None else 1
 
 
 def _show(args: argparse.Namespace) -> int:

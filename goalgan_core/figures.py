@@ -73,13 +73,59 @@ def default_seeds(scale: str, seeds: Optional[Sequence[int]] = None,
     return list(seeds) if seeds is not None else list(table[scale])
 
 
+DEFAULT_SCALE = "quick"
+"""The scale of the committed figures (``paper_figures/``); other scales write to a subfolder."""
+
+
+def resolve(scale: Optional[str] = None, results_dir: str | Path | None = None,
+            figure_dir: str | Path | None = None) -> tuple[str, Path, Path]:
+    """A notebook's scale and folders, whatever the working directory (JupyterLab, papermill or
+    nbconvert from the root or from ``notebooks/``): None takes $GOALGAN_SCALE /
+    $GOALGAN_RESULTS / $GOALGAN_FIGURES, then the defaults; a relative path is taken from the
+    repository. Figures of the default scale go to ``paper_figures/``, those of another scale
+    to ``paper_figures/<scale>/``, so a smoke run never overwrites the committed figures."""
+    scale = scale or os.environ.get("GOALGAN_SCALE") or DEFAULT_SCALE
+    if scale not in SCALES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    results = Path(results_dir or os.environ.get("GOALGAN_RESULTS") or "results")
+    figure = figure_dir or os.environ.get("GOALGAN_FIGURES") or default_figure_dir(scale)
+    return scale, _from_repo(results), _from_repo(Path(figure))
+
+
+def default_figure_dir(scale: str) -> Path:
+    """``paper_figures`` for the default scale, ``paper_figures/<scale>`` for the others."""
+    return Path("paper_figures") if scale == DEFAULT_SCALE else Path("paper_figures") / scale
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{max(1, round(seconds / 60))} min"
+
+
+def _from_repo(path: Path) -> Path:
+    return path if path.is_absolute() else repo_root() / path
+
+
 def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | Path, jobs: int = 1,
-         log=print) -> pd.DataFrame:
-    """Metrics of the runs a figure needs: finished runs are read, missing ones computed (and
-    interrupted ones resumed) ``jobs`` at a time. A failed run raises, naming it."""
-    failures = run_study(specs, scale, profile, Path(results_dir), jobs=jobs, log=log)
-    if failures:
-        raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
+         compute: bool = False, log=print) -> pd.DataFrame:
+    """Metrics of the runs a figure needs. Finished runs are read. Missing (or interrupted) runs
+    are computed ``jobs`` at a time when ``compute``, after a line with their count and projected
+    cost; otherwise they are a one-line error saying how to compute them. A failed run raises."""
+    from goalgan_core.sweep import dry_run
+
+    table, seconds = dry_run(specs, scale, profile, results_dir)
+    missing = int((table["state"] != "done").sum()) if len(table) else 0
+    if missing and not compute:
+        first = table.loc[table["state"] != "done", "run"].iloc[0]
+        raise GoalGANError(
+            f"{missing} of {len(specs)} runs this figure needs are not finished in {results_dir} ({scale} scale, "
+            f"{profile} profile; first {first}): set compute = True in the parameters cell to compute them "
+            f"(projected {_duration(seconds)} of one core here), or run 'make figures'")
+    if missing:
+        log(f"computing {missing} of {len(specs)} runs ({scale} scale, {profile} profile): projected "
+            f"{_duration(seconds)} of one core, about {_duration(seconds / max(1, jobs))} with {jobs} jobs")
+        failures = run_study(specs, scale, profile, Path(results_dir), jobs=jobs, log=log)
+        if failures:
+            raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
     return load_study(specs, scale, profile, Path(results_dir))
 
 
@@ -127,9 +173,10 @@ def _display_path(path: Path) -> Path:
 
 
 def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs: int = 2,
-                results_dir: str | Path = "results", figure_dir: str | Path = "paper_figures",
+                results_dir: str | Path = "results", figure_dir: str | Path | None = None,
                 notebook_dir: str | Path | None = None, log=print) -> list[str]:
-    """Execute the figure notebooks with papermill; returns the failures (name: error)."""
+    """Execute the figure notebooks with papermill, computing the runs they miss; returns the
+    failures (name: error). ``figure_dir`` None: ``default_figure_dir(scale)``."""
     import papermill
 
     names = list(FIGURES) if not only else list(only)
@@ -138,7 +185,8 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         raise ConfigError(f"--only {unknown[0]!r} is not a figure; choose from {', '.join(FIGURES)}")
     default_seeds(scale)
     notebook_dir = Path(notebook_dir) if notebook_dir else repo_root() / "notebooks"
-    results_dir, figure_dir = Path(results_dir).resolve(), Path(figure_dir).resolve()
+    results_dir = Path(results_dir).resolve()
+    figure_dir = Path(figure_dir if figure_dir is not None else repo_root() / default_figure_dir(scale)).resolve()
     figure_dir.mkdir(parents=True, exist_ok=True)
     failures = []
     for name in names:
@@ -149,7 +197,7 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         try:
             papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
                                        parameters={"scale": scale, "results_dir": str(results_dir),
-                                                   "figure_dir": str(figure_dir), "jobs": jobs},
+                                                   "figure_dir": str(figure_dir), "jobs": jobs, "compute": True},
                                        kernel_name="python3", progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end

@@ -110,3 +110,20 @@ def test_conflicting_method_settings_are_one_line_errors(capsys, tmp_path):
     code, err = _run(capsys, "run", "--env", "point-maze", "--method", "sagg-riac", "--set", "sagg.competence=dist",
                      "--out", str(tmp_path / "x"))
     assert code == 2 and "sagg.competence='dist' is unknown" in err and "\n" not in err
+
+
+def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_iteration(capsys, tmp_path):
+    from goalgan_core.results import RunStore
+
+    run = tmp_path / "run"
+    assert main(["run", "--env", "point-nd", "--dim", "2", "--scale", "smoke", "--profile", "code", "--seed", "2",
+                 "--out", str(run), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["reproduce", str(run), "--out", str(tmp_path / "again"), "--no-progress"]) == 0
+    assert "identical: the metrics of outer iterations 0-4 match bit for bit" in capsys.readouterr().out
+    store = RunStore(run)  # a stored run from "another machine": coverage differs from iteration 3
+    rows = store.read_metrics().to_dict("records")
+    rows[3]["coverage"] += 1e-12
+    store.write_metrics(rows)
+    assert main(["reproduce", str(run), "--no-progress"]) == 1
+    assert "differs from outer iteration 3 on (of 0-4): coverage" in capsys.readouterr().out

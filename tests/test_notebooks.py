@@ -98,3 +98,32 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for():
     # a section of the new file only (a profile's first finished run) is added
     merged = merge_summaries(old_summary, new_summary + "\n" + other)
     assert "| point-nd-2 | uniform | 5 |" in merged.splitlines() and "| point-maze | goal-gan | 1 |" in merged
+
+
+def test_notebook_paths_resolve_from_the_repository_whatever_the_working_directory(monkeypatch, tmp_path):
+    from goalgan_core.figures import resolve
+
+    for var in ("GOALGAN_SCALE", "GOALGAN_RESULTS", "GOALGAN_FIGURES"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.chdir(tmp_path)
+    root = repo_root()
+    assert resolve() == ("quick", root / "results", root / "paper_figures")
+    # another scale never writes over the committed (quick) figures
+    assert resolve("smoke") == ("smoke", root / "results", root / "paper_figures" / "smoke")
+    assert resolve("paper", "runs/x", "figs")[1:] == (root / "runs" / "x", root / "figs")
+    monkeypatch.setenv("GOALGAN_SCALE", "smoke")
+    monkeypatch.setenv("GOALGAN_RESULTS", str(tmp_path / "r"))
+    assert resolve() == ("smoke", tmp_path / "r", root / "paper_figures" / "smoke")
+    with pytest.raises(Exception, match="scale 'huge' is unknown"):
+        resolve("huge")
+
+
+def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path):
+    from goalgan_core.errors import GoalGANError
+    from goalgan_core.figures import runs
+    from goalgan_core.sweep import RunSpec
+
+    specs = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "uniform", 1, 2)]
+    with pytest.raises(GoalGANError, match=r"2 of 2 runs .* set compute = True .*projected [0-9.]+ (h|min) of one core") as err:
+        runs(specs, "smoke", "code", tmp_path)
+    assert "\n" not in str(err.value) and not any(tmp_path.iterdir())  # nothing started

@@ -1,0 +1,73 @@
+"""Recompute a stored run from its config and seed, and say whether it came out the same.
+
+Same config + seed gives the same numbers on the same software and hardware; another CPU, or
+other versions of MuJoCo, numpy or torch, may change the last bits of a float early in a run,
+and a run is chaotic enough that the curves then part. The verdict says from which outer
+iteration the recomputed metrics differ, so the two cases are told apart.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from goalgan_core.results import RunStore
+
+MACHINE_COLUMNS = ("wall_time_s",)
+"""Metrics that measure the machine, not the run."""
+
+
+class Verdict(NamedTuple):
+    iterations: int  # outer iterations compared (0..iterations)
+    first_difference: int | None  # the first outer iteration whose metrics differ, None: identical
+    columns: tuple[str, ...]  # the metrics that differ there
+    out_dir: Path
+
+    def __str__(self) -> str:
+        if self.first_difference is None:
+            return f"identical: the metrics of outer iterations 0-{self.iterations} match bit for bit"
+        return (f"differs from outer iteration {self.first_difference} on (of 0-{self.iterations}): "
+                f"{', '.join(self.columns[:6])}{' ...' if len(self.columns) > 6 else ''}")
+
+
+def compare_metrics(stored: pd.DataFrame, recomputed: pd.DataFrame) -> tuple[int | None, tuple[str, ...]]:
+    """The first outer iteration where any metric differs (NaN equals NaN), and those metrics."""
+    columns = sorted((set(stored.columns) | set(recomputed.columns)) - set(MACHINE_COLUMNS))
+    a = stored.set_index("outer_iteration").reindex(columns=[c for c in columns if c != "outer_iteration"])
+    b = recomputed.set_index("outer_iteration").reindex(columns=a.columns)
+    for iteration in a.index:
+        if iteration not in b.index:
+            return int(iteration), ("outer_iteration",)
+        x, y = a.loc[iteration], b.loc[iteration]
+        differ = tuple(c for c in a.columns if not _same(x[c], y[c]))
+        if differ:
+            return int(iteration), differ
+    return None, ()
+
+
+def _same(x, y) -> bool:
+    if isinstance(x, float) and isinstance(y, float):
+        return (np.isnan(x) and np.isnan(y)) or x == y
+    try:
+        return bool(x == y) or (pd.isna(x) and pd.isna(y))
+    except (TypeError, ValueError):
+        return False
+
+
+def reproduce(run_dir: str | Path, out_dir: str | Path | None = None, progress: bool = False) -> Verdict:
+    """Recompute the run in ``run_dir`` into ``out_dir`` (default: a new temporary directory), as
+    far as the stored run got, and compare their metrics."""
+    from goalgan_core.experiment import run_experiment
+
+    store = RunStore(run_dir)
+    cfg = store.read_config()
+    stored = store.read_metrics()
+    last = int(stored["outer_iteration"].max()) if len(stored) else 0
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="goalgan-reproduce-")) / "run"
+    recomputed = run_experiment(cfg, out, until_iteration=last, progress=progress)
+    first, columns = compare_metrics(stored, recomputed)
+    return Verdict(last, first, columns, out)
