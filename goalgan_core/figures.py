@@ -134,19 +134,33 @@ def run_path(spec: RunSpec, scale: str, profile: str, results_dir: str | Path) -
 
 
 def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
-    """Write ``name``.png, .pdf and .json (sidecar plus git revision) into ``figure_dir``."""
+    """Write ``name``.png, .pdf and .json (sidecar plus git revision) into ``figure_dir``.
+
+    Reproducibly: no creation date in the PDF, and a file whose content is unchanged is not
+    rewritten; a sidecar that differs only in its git revision keeps the old one. So re-plotting
+    unchanged runs leaves ``git status`` clean."""
     figure_dir = Path(figure_dir)
     figure_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in ("png", "pdf"):
         path = figure_dir / f"{name}.{ext}"
         tmp = path.with_name(f".{path.name}.tmp.{ext}")
-        fig.savefig(tmp, dpi=130, bbox_inches="tight")
-        os.replace(tmp, path)
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", metadata={"CreationDate": None} if ext == "pdf" else None)
+        if path.exists() and path.read_bytes() == tmp.read_bytes():
+            tmp.unlink()
+        else:
+            os.replace(tmp, path)
         paths.append(path)
     meta = {"figure": name, "git_revision": git_revision(), **sidecar}
-    atomic_write_bytes(figure_dir / f"{name}.json", json.dumps(meta, indent=2, sort_keys=True, default=str).encode())
-    return paths + [figure_dir / f"{name}.json"]
+    path = figure_dir / f"{name}.json"
+    text = json.dumps(meta, indent=2, sort_keys=True, default=str)
+    try:
+        old = json.loads(path.read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        old = None
+    if old is None or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
+        atomic_write_bytes(path, text.encode())
+    return paths + [path]
 
 
 def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | Path, what: str,

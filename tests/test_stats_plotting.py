@@ -64,3 +64,25 @@ def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_e
     assert labels == ["Goal GAN (ours)", "GAN fit all", "Uniform Sampling", "Oracle (uniform feasible)",
                       "dashed: paper"]
     plt.close(ax.figure)
+
+
+def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch):
+    import time
+
+    import matplotlib.pyplot as plt
+
+    from goalgan_core import figures
+
+    def draw():
+        fig, ax = plt.subplots()
+        ax.plot([0, 1, 2], [0.1, 0.5, 0.4])
+        return fig
+
+    figures.save(draw(), "f", tmp_path, {"what": "a curve"})
+    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
+    time.sleep(1.1)  # a PDF creation date would differ now
+    monkeypatch.setattr(figures, "git_revision", lambda: "another-revision")
+    figures.save(draw(), "f", tmp_path, {"what": "a curve"})
+    assert {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()} == before
+    figures.save(draw(), "f", tmp_path, {"what": "another curve"})  # a real change is written
+    assert b"another curve" in (tmp_path / "f.json").read_bytes()
