@@ -10,6 +10,7 @@ writes ``REPRODUCTION.md``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -45,10 +46,10 @@ ANALOGUE_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
 """Seeds of the point-mass U-maze analogues of Ant figures (supplement Fig. 8) when ``seeds`` is
 None: at ``quick`` (60 outer iterations, 5-10 min a run) three seeds keep ``make figures`` shorter."""
 
-ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0, 1, 2, 3, 4]}
+ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0]}
 """Seeds of the Ant runs a figure uses when its ``ant_seeds`` parameter is None: an Ant run at the
 quick scale takes 10-30 min here (README), so the quick figures use two seeds (the snapshot
-figures the first)."""
+figures the first); at the paper's budget a run is 3-5 h here (docs/ant.md), so seed 0."""
 
 ANT_METHODS = ("goal-gan", "uniform")
 """Methods run on the Ant tasks by the figures (the other baselines are compute-bound here)."""
@@ -106,14 +107,23 @@ def _from_repo(path: Path) -> Path:
 
 
 def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | Path, jobs: int = 1,
-         compute: bool = False, log=print) -> pd.DataFrame:
+         compute: bool = False, unfinished: bool = False, log=print) -> pd.DataFrame:
     """Metrics of the runs a figure needs. Finished runs are read. Missing (or interrupted) runs
     are computed ``jobs`` at a time when ``compute``, after a line with their count and projected
-    cost; otherwise they are a one-line error saying how to compute them. A failed run raises."""
+    cost; otherwise they are a one-line error saying how to compute them, unless ``unfinished``:
+    then the runs are read as far as they got (``in_progress`` says which), and missing ones left
+    out. A failed run raises."""
     from goalgan_core.sweep import dry_run
 
     table, seconds = dry_run(specs, scale, profile, results_dir)
     missing = int((table["state"] != "done").sum()) if len(table) else 0
+    if missing and unfinished and not compute:
+        for row in table[table["state"] != "done"].itertuples():
+            log(f"{row.run}: {'not started' if row.state == 'new' else 'in progress'}, {row.iterations} outer iterations")
+        metrics = load_study(specs, scale, profile, Path(results_dir))
+        if metrics.empty:
+            raise GoalGANError(f"none of the {len(specs)} runs this figure needs has started in {results_dir}")
+        return metrics
     if missing and not compute:
         first = table.loc[table["state"] != "done", "run"].iloc[0]
         raise GoalGANError(
@@ -127,6 +137,19 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
         if failures:
             raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
     return load_study(specs, scale, profile, Path(results_dir))
+
+
+def in_progress(metrics: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str) -> dict[str, str]:
+    """'task/method/seed_s' -> 'K/N outer iterations' for each run of ``metrics`` not finished yet."""
+    from goalgan_core.sweep import config_of
+
+    out = {}
+    for spec in specs:
+        rows = metrics[(metrics["task"] == spec.task) & (metrics["method"] == spec.method) & (metrics["seed"] == spec.seed)]
+        total = config_of(spec, scale, profile).run.outer_iterations
+        if len(rows) and rows["outer_iteration"].max() < total:
+            out[f"{spec.task}/{spec.method}/seed_{spec.seed}"] = f"{int(rows['outer_iteration'].max())}/{total}"
+    return out
 
 
 def run_path(spec: RunSpec, scale: str, profile: str, results_dir: str | Path) -> Path:
@@ -209,16 +232,42 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
             raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
         start = time.perf_counter()
         try:
-            papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
-                                       parameters={"scale": scale, "results_dir": str(results_dir),
-                                                   "figure_dir": str(figure_dir), "jobs": jobs, "compute": True},
-                                       kernel_name="python3", progress_bar=False)
+            with _kernel_stderr(log):
+                    papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
+                                           parameters={"scale": scale, "results_dir": str(results_dir),
+                                                       "figure_dir": str(figure_dir), "jobs": jobs, "compute": True},
+                                           kernel_name="python3", progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end
             failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
             log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+@contextlib.contextmanager
+def _kernel_stderr(log):
+    """Hold back what the notebook kernel and its runs write to the process's stderr (ipykernel's
+    transport warnings and shutdown messages): shown, last lines only, if the notebook fails."""
+    import sys
+    import tempfile
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield
+        except BaseException:
+            os.dup2(saved, 2)
+            held.seek(0)
+            tail = held.read().decode(errors="replace").strip().splitlines()[-15:]
+            if tail:
+                log("kernel stderr (last lines):\n  " + "\n  ".join(tail))
+            raise
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
 
 def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, merge: bool = False) -> None:
