@@ -15,11 +15,25 @@ from goalgan_core.config import ExperimentConfig
 from goalgan_core.profiles import build_config
 
 
-def load_policy(run_dir):
+def run_experiment(cfg, out_dir=None, **kwargs):
+    """Run (or resume) one experiment; see ``goalgan_core.experiment.run_experiment``."""
+    from goalgan_core.experiment import run_experiment as _run
+
+    return _run(cfg, out_dir, **kwargs)
+
+
+def load_runs(results_dir, scale=None, profile=None, finished_only=False):
+    """Every run of a results tree as one metrics table; see ``goalgan_core.results_tree.load_runs``."""
+    from goalgan_core.results_tree import load_runs as _load
+
+    return _load(results_dir, scale, profile, finished_only)
+
+
+def load_policy(run_dir, iteration=None):
     """The trained policy of a run directory, with a numpy ``act(observation, goal)``."""
     from goalgan_core.learner.checkpoint import load_policy as _load
 
-    return _load(run_dir)
+    return _load(run_dir, iteration)
 
 
-__all__ = ["ExperimentConfig", "build_config", "load_policy", "__version__"]
+__all__ = ["ExperimentConfig", "build_config", "run_experiment", "load_runs", "load_policy", "__version__"]

@@ -20,6 +20,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="goalgan", description="Goal GAN curricula (Florensa et al., ICML 2018).")
+    parser.add_argument("--version", action="version", version=f"goalgan {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     run = sub.add_parser("run", help="train one run (one env, method and seed) into a run directory")
     run.add_argument("--env", required=True, choices=ENVS, help="task")
@@ -34,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override a config value, e.g. --set trpo.max_kl=0.02 (repeatable)")
     run.add_argument("--out", required=True, help="run directory to create (or to continue with --resume)")
     run.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    run.add_argument("--log", default="", metavar="FORMATS",
+                     help="also log every outer iteration as csv (<out>/metrics.csv) and/or tensorboard "
+                          "(<out>/tensorboard/), comma-separated")
     _add_stop_arguments(run)
     run.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     study = sub.add_parser("study", help="run a point-mass grid (envs x methods x seeds) and draw quick-look figures "
@@ -81,6 +85,17 @@ def build_parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
     return parser
+
+
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("goalgan")
+    except metadata.PackageNotFoundError:  # a checkout on sys.path, not installed
+        from goalgan_core import __version__
+
+        return __version__
 
 
 def _add_stop_arguments(parser: argparse.ArgumentParser) -> None:
@@ -146,8 +161,11 @@ def _run(args: argparse.Namespace) -> int:
 
     make_task(cfg.env, cfg.eval)  # a bad maze file or env setting fails before the run directory exists
     until, deadline = _stop_condition(args)
+    from goalgan_core.logging import loggers
+
+    callbacks = loggers([f.strip() for f in args.log.split(",") if f.strip()], args.out)
     metrics = run_experiment(cfg, args.out, resume=args.resume, progress=not args.no_progress,
-                             until_iteration=until, deadline=deadline)
+                             until_iteration=until, deadline=deadline, callbacks=callbacks)
     last = metrics.iloc[-1]
     done = int(last["outer_iteration"])
     print(f"{args.out}: {done} outer iterations, coverage {last['coverage']:.3f}, "

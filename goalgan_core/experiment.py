@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -172,7 +172,8 @@ class Experiment:
 
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
                    progress: bool = False, until_iteration: int | None = None, deadline: float | None = None,
-                   on_iteration: Callable[[dict[str, Any]], None] | None = None) -> pd.DataFrame:
+                   on_iteration: Callable[[dict[str, Any]], None] | None = None,
+                   callbacks: Sequence[Any] = ()) -> pd.DataFrame:
     """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
 
     Stop conditions, for runs longer than one stretch of work (continue them with
@@ -180,7 +181,9 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     iterations are done in total; ``deadline`` (a ``time.time()`` value) starts no iteration that
     the last one's duration says would end after it. A run continued this way ends bit-identical
     to an uninterrupted one (tested). ``on_iteration(row)`` is called after each stored
-    iteration (sweeps use it for heartbeats and progress). Returns the metrics table.
+    iteration (sweeps use it for heartbeats and progress). ``callbacks``: objects with
+    ``on_iteration(row)`` and optionally ``on_start(rows)`` and ``close()`` (``goalgan_core.logging``:
+    CSV, TensorBoard). Returns the metrics table.
     """
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
@@ -199,6 +202,11 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
             _save_iteration(store, exp, rows, first=True)
     total = cfg.run.outer_iterations if until_iteration is None else min(until_iteration, cfg.run.outer_iterations)
     last_duration = 0.0
+    for callback in callbacks:
+        if hasattr(callback, "on_start"):
+            callback.on_start(rows)
+        elif not resuming:
+            callback.on_iteration(rows[0])
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -216,11 +224,16 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
             _save_iteration(store, exp, rows)
         if on_iteration is not None:
             on_iteration(rows[-1])
+        for callback in callbacks:
+            callback.on_iteration(rows[-1])
         if bar is not None:
             bar.update(1)
             bar.set_postfix(coverage=f"{rows[-1]['coverage']:.3f}")
     if bar is not None:
         bar.close()
+    for callback in callbacks:
+        if hasattr(callback, "close"):
+            callback.close()
     return pd.DataFrame(rows)
 
 

@@ -30,24 +30,12 @@ def paper_curves() -> pd.DataFrame:
 
 
 def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
-    """Metrics of every finished run stored under ``<results>/<scale>/<profile>/`` (the study's
-    layout, see ``study.run_dir``) with task, env, dim, method and seed columns."""
-    from goalgan_core.results import RunStore
+    """Metrics of every finished run stored under ``<results>/<scale>/<profile>/`` with task, env,
+    dim, method and seed columns (``results_tree.load_runs``)."""
+    from goalgan_core.results_tree import load_runs
 
-    frames = []
-    root = Path(results) / scale / profile
-    for metrics_path in sorted(root.glob("*/*/seed_*/metrics.parquet")):
-        run = metrics_path.parent
-        task, method, seed = run.parent.parent.name, run.parent.name, int(run.name.split("_")[1])
-        env, dim = task, 2
-        if task.startswith("point-nd-"):
-            env, dim = "point-nd", int(task.rsplit("-", 1)[1])
-        store = RunStore(run)
-        frame = store.read_metrics()
-        if frame["outer_iteration"].max() < store.read_config().run.outer_iterations:
-            continue  # still running or interrupted: not a result yet
-        frames.append(frame.assign(task=task, env=env, dim=dim, method=method, seed=seed))
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    metrics = load_runs(results, scale, profile, finished_only=True)
+    return metrics.drop(columns=["scale", "profile", "finished", "run_dir"]) if not metrics.empty else metrics
 
 
 def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
