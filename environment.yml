@@ -1,5 +1,5 @@
 # conda users: conda env create -f environment.yml && conda activate goalgan && pip install -e . --no-deps
-# The pip list below must match pyproject.toml (dependencies + the notebooks, dev, cluster and logging extras);
+# The pip list below must match pyproject.toml (dependencies + the notebooks, dev, cluster, logging and examples extras);
 # tests/test_packaging.py checks that they agree.
 name: goalgan
 channels:
@@ -24,3 +24,4 @@ dependencies:
       - pytest>=7
       - ray>=2.9
       - tensorboard>=2.14
+      - gymnasium-robotics>=1.2

@@ -4,6 +4,8 @@
     ours   - the batched numpy point-mass U-maze collector (goalgan_core.rollouts.collect), 4000
              episodes side by side (and 128, the training setting)
     gymrob - gymnasium-robotics PointMaze_UMaze-v3 stepped one env at a time through gymnasium
+    adapter - the same env through our collector via the goal-env adapter (64 copies side by
+             side): what a user's own gymnasium env costs per step next to our U-maze
     plus the policy forward alone, numpy float32 vs torch, at 128 and 2000 rows: why
     ``numpy_actor`` uses numpy for small batches and torch for large ones
 (b) TRPO training on the point-mass U-maze for the same env steps and network sizes:
@@ -90,6 +92,26 @@ def collection_gymnasium_robotics(n_steps: int) -> float:
     return n_steps / (time.perf_counter() - start)
 
 
+def collection_gym_adapter(n_steps: int) -> float:
+    """The same PointMaze through our training collector, via the gymnasium goal-env adapter
+    (``envs.gym_adapter``, 64 env copies side by side, the worked example's task)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    from examples.pointmaze_umaze import make_task as make_pointmaze
+
+    task = make_pointmaze(EnvConfig(horizon=300, eval_horizon=300), None)
+    policy = GaussianMLPPolicy(task.policy_input_dim, task.action_dim, HIDDEN)
+    rng = np.random.default_rng(0)
+    goals = task.sample_feasible(300, rng)
+    collect(task, policy.numpy_actor(), goals, GoalSchedule(300, rng), rng, budget=64 * 300, unit="steps",
+            n_slots=64)  # warm-up: makes the 64 env copies
+    start = time.perf_counter()
+    batch = collect(task, policy.numpy_actor(), goals, GoalSchedule(300, rng), rng, budget=n_steps, unit="steps",
+                    n_slots=64)
+    return batch.n_steps / (time.perf_counter() - start)
+
+
 def trpo_ours(iterations: int, steps: int) -> float:
     cfg = build_config("point-maze", "uniform", seed=0, scale="paper", profile="code",
                        overrides={"trpo.batch_size": str(steps), "policy.hidden_sizes": "64,64",
@@ -140,6 +162,7 @@ def main() -> None:
     results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=4000)
     results["collect_ours_128_slots_steps_per_s"] = collection_ours(episodes // 4, n_slots=128)
     results["collect_gymnasium_robotics_steps_per_s"] = collection_gymnasium_robotics(gym_steps)
+    results["collect_gym_adapter_pointmaze_steps_per_s"] = collection_gym_adapter(gym_steps)
     for rows in (128, 2000):
         for backend in ("numpy", "torch"):
             results[f"policy_forward_{backend}_{rows}_rows_us"] = policy_forward_us(rows, backend)
@@ -148,6 +171,8 @@ def main() -> None:
     ratios = {
         "collect_ours_vs_gymnasium_robotics": results["collect_ours_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
         "collect_ours_128_slots_vs_gymnasium_robotics": results["collect_ours_128_slots_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
+        "collect_ours_128_slots_vs_gym_adapter_pointmaze": results["collect_ours_128_slots_steps_per_s"] / results["collect_gym_adapter_pointmaze_steps_per_s"],
+        "gym_adapter_pointmaze_vs_gymnasium_robotics": results["collect_gym_adapter_pointmaze_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
         "forward_128_rows_torch_over_numpy": results["policy_forward_torch_128_rows_us"] / results["policy_forward_numpy_128_rows_us"],
         "forward_2000_rows_numpy_over_torch": results["policy_forward_numpy_2000_rows_us"] / results["policy_forward_torch_2000_rows_us"],
         "trpo_sb3_contrib_time_over_ours": results["trpo_sb3_contrib_s"] / results["trpo_ours_s"],

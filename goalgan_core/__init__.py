@@ -13,6 +13,7 @@ __version__ = "0.1.0"
 from goalgan_core import envs  # noqa: F401  (registers the gymnasium ids)
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.profiles import build_config
+from goalgan_core.tasks import register_task
 
 
 def run_experiment(cfg, out_dir=None, **kwargs):
@@ -36,4 +37,5 @@ def load_policy(run_dir, iteration=None):
     return _load(run_dir, iteration)
 
 
-__all__ = ["ExperimentConfig", "build_config", "run_experiment", "load_runs", "load_policy", "__version__"]
+__all__ = ["ExperimentConfig", "build_config", "register_task", "run_experiment", "load_runs", "load_policy",
+           "__version__"]

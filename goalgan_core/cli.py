@@ -23,7 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"goalgan {_version()}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     run = sub.add_parser("run", help="train one run (one env, method and seed) into a run directory")
-    run.add_argument("--env", required=True, choices=ENVS, help="task")
+    run.add_argument("--env", required=True, metavar="TASK",
+                     help=f"task: {', '.join(ENVS)}; or module:factory (a GoalTask factory of yours), "
+                          f"gym:ENV_ID (a gymnasium goal env, gym:module:ENV_ID imports module first)")
     run.add_argument("--method", default="goal-gan", choices=METHODS, help="goal generator")
     run.add_argument("--seed", type=int, default=0, help="random seed")
     run.add_argument("--scale", default="quick", choices=SCALES, help="budget: smoke (seconds), quick (minutes), paper")
@@ -52,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--results", default="results", help="results tree (reused and resumed)")
     study.add_argument("--figures", default="study_figures", help="where its quick-look figures go")
     sweep = sub.add_parser("sweep", help="run a grid of (env, method, seed) runs in parallel, locally or on Ray")
-    sweep.add_argument("--envs", nargs="+", required=True, help="envs, e.g. point-maze point-nd")
+    sweep.add_argument("--envs", nargs="+", required=True,
+                       help="tasks, e.g. point-maze point-nd, or module:factory / gym:ENV_ID")
     sweep.add_argument("--methods", nargs="+", default=["goal-gan"], help="goal generators")
     sweep.add_argument("--seeds", default="0", help="seeds: 0-9, 0,3,7 or 4")
     sweep.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="point-nd dimensions")

@@ -17,8 +17,7 @@ from typing import Any, Optional
 from goalgan_core.errors import ConfigError
 
 ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-maze")
-ANT_ENVS = ("free-ant", "ant-maze")
-"""MuJoCo Ant tasks (SPEC §3.1-§3.3); the others are point masses."""
+"""The built-in tasks (``goalgan_core.tasks``; user tasks: register_task, module:factory, gym:ENV_ID)."""
 METHODS = ("goal-gan", "uniform", "uniform-l2", "oracle", "oracle-feasible", "gan-fit-all",
            "goal-gan-true-label", "goal-gan-progress", "self-play", "sagg-riac")
 """Goal generators (SPEC §4, BASELINES.md); ``goalgan_core.goals.make_generator`` builds them."""
@@ -63,13 +62,15 @@ class EnvConfig:
     rllab observation does; costs a forward pass per episode and step (see benchmarks/ant.py)."""
 
     def __post_init__(self) -> None:
-        _check(self.name in ENVS, f"env.name={self.name!r} is unknown; choose one of {', '.join(ENVS)}")
+        from goalgan_core.tasks import task_spec
+
+        spec = task_spec(self.name)  # unknown names: one line listing the tasks
         _check(2 <= self.dim <= 10, f"env.dim={self.dim} is out of range; use 2..10")
-        _check(self.name != "maze" or self.maze_file is not None,
-               "env 'maze' needs a maze file; pass --maze-file FILE")
-        _check(self.maze_file is None or self.name in ("maze", "ant-maze"),
+        _check(not spec.needs_maze_file or self.maze_file is not None,
+               f"env {self.name!r} needs a maze file; pass --maze-file FILE")
+        _check(self.maze_file is None or spec.takes_maze_file,
                f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {self.name!r})")
-        _check(not self.contact_forces or self.name in ANT_ENVS,
+        _check(not self.contact_forces or spec.family == "ant",
                f"env.contact_forces is only for the Ant tasks (got env {self.name!r})")
         _check(self.obs_extras in ("rllab", "supplement"),
                f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")

@@ -23,7 +23,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Optional
 
-from goalgan_core.config import ANT_ENVS, ENVS, PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
+from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
+from goalgan_core.tasks import BUILTIN_TASKS, task_spec
 from goalgan_core.errors import ConfigError
 
 
@@ -62,9 +63,26 @@ def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
 
 
 def profile_values(profile: str, env: str) -> dict[str, Any]:
-    """Algorithmic values of a profile for an environment, as dotted keys."""
-    if profile in PROFILES and env in ANT_ENVS:
+    """Algorithmic values of a profile for a task, as dotted keys: the table of its family
+    (``tasks.FAMILIES``), then the task's own ``defaults``."""
+    spec = task_spec(env)
+    if profile not in PROFILES:
+        raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+    values = _family_values(profile, env, spec.family)
+    return {**values, **spec.defaults}
+
+
+GENERIC_KEYS = ("policy.", "trpo.", "goals.", "eval.n_rollouts")
+"""What a profile gives a task of the ``generic`` family: its algorithm values (the maze table's
+policy, TRPO, goal generation), not the maze's episode lengths or accelerations."""
+
+
+def _family_values(profile: str, env: str, family: str) -> dict[str, Any]:
+    if family == "ant":
         return ant_profile_values(profile, env)
+    if family == "generic":
+        maze = _family_values(profile, env, "maze")
+        return {k: v for k, v in maze.items() if k.startswith(GENERIC_KEYS)}
     if profile == "supplement":
         # Values the supplement states (B.3-B.5, A.1). Where it is silent we take the authors'
         # code value (SPEC §6): LSGAN c = 1, fixed policy std and on-policy replay states in the
@@ -83,7 +101,7 @@ def profile_values(profile: str, env: str) -> dict[str, Any]:
             "goals.lsgan_c": 1.0, "goals.label_source": "trpo",
             "eval.n_rollouts": 3,
         }
-        if env != "point-nd":
+        if family != "point-nd":
             values.update({"policy.hidden_sizes": (64, 64), "policy.learn_std": False,
                            "goals.replay_on_policy": 10000})
         return values
@@ -94,7 +112,7 @@ def profile_values(profile: str, env: str) -> dict[str, Any]:
             "goals.discriminator_leaky_slope": 0.1,
             "goals.goal_noise": 0.5, "goals.replay_radius": 0.3, "goals.lsgan_c": 1.0,
         }
-        if env == "point-nd":
+        if family == "point-nd":
             return {**common,
                     "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
                     "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
@@ -109,7 +127,7 @@ def profile_values(profile: str, env: str) -> dict[str, Any]:
                 "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
                 "goals.replay_on_policy": 10000, "goals.label_source": "trpo",
                 "eval.n_rollouts": 3}
-    raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+    raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")  # pragma: no cover
 
 
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
@@ -132,23 +150,24 @@ def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
     return values
 
 
-PAPER_BUDGET_AT_QUICK = {"point-nd": 100, "multi-path-maze": 100}
+PAPER_BUDGET_AT_QUICK = {spec.name: spec.paper_budget_at_quick for spec in BUILTIN_TASKS if spec.paper_budget_at_quick}
 """Tasks cheap enough to run at the paper's budget in the default (``quick``) figures: the
-profile's per-iteration budget unchanged, for this many outer iterations. N-dim: the paper's 100
-("coverage after 100 itr"). Multi-path maze: the paper does not say how long its runs were; 100
-is the least its learning curves (supp. Fig. 12) can span by SPEC §2; ``--scale paper`` runs 300
-(the point-maze launcher's)."""
+profile's per-iteration budget unchanged, for this many outer iterations (``TaskSpec``). N-dim:
+the paper's 100 ("coverage after 100 itr"). Multi-path maze: the paper does not say how long its
+runs were; 100 is the least its learning curves (supp. Fig. 12) can span; ``--scale paper`` runs
+300 (the point-maze launcher's)."""
 
 
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
-    episodes = base["trpo.batch_unit"] == "episodes"
-    if env in ANT_ENVS and scale in ("quick", "smoke"):
+    episodes = base.get("trpo.batch_unit", "episodes") == "episodes"
+    family = task_spec(env).family
+    if family == "ant" and scale in ("quick", "smoke"):
         return ant_scale_values(scale, episodes, base)
     if scale == "paper":
-        return {"run.outer_iterations": 100 if env == "point-nd" else 300}
-    if scale == "quick" and env in PAPER_BUDGET_AT_QUICK:
-        return {"run.outer_iterations": PAPER_BUDGET_AT_QUICK[env]}
+        return {"run.outer_iterations": 100 if family == "point-nd" else 300}
+    if scale == "quick" and task_spec(env).paper_budget_at_quick:
+        return {"run.outer_iterations": task_spec(env).paper_budget_at_quick}
     if scale == "quick":
         # Same batches as the profile (smaller ones leave too few goals attempted twice to label);
         # fewer outer iterations, GAN iterations and replay insertions.
@@ -212,15 +231,14 @@ def build_config(
     overrides: Optional[dict[str, str]] = None,
 ) -> ExperimentConfig:
     """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config."""
-    if env not in ENVS:
-        raise ConfigError(f"env {env!r} is unknown; choose one of {', '.join(ENVS)}")
+    spec = task_spec(env)
     if profile not in PROFILES:
         raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
     if scale not in SCALES:
         raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
-    if dim is not None and env != "point-nd":
+    if dim is not None and not spec.takes_dim:
         raise ConfigError(f"--dim is only for env point-nd (got env {env!r}); drop --dim")
-    if maze_file is not None and env not in ("maze", "ant-maze"):
+    if maze_file is not None and not spec.takes_maze_file:
         raise ConfigError(f"--maze-file is only for envs 'maze' and 'ant-maze' (got env {env!r}); use --env maze")
     values = profile_values(profile, env)
     values.update(method_values(method, profile, env))

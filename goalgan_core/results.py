@@ -127,6 +127,9 @@ class RunStore:
                 raise ResultsError(f"{self.dir} already holds a run; pass --resume to continue it, "
                                    "or choose another --out directory")
             stored = self.read_config()
+            if stored.env.name != cfg.env.name:
+                raise ResultsError(f"{self.dir} holds a run of env {stored.env.name!r}, not {cfg.env.name!r}; "
+                                   "resume with the same task or use another --out")
             if stored.to_dict() != cfg.to_dict():
                 diff = _first_difference(stored.to_dict(), cfg.to_dict())
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "

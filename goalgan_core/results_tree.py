@@ -37,7 +37,9 @@ def load_runs(results_dir: str | Path, scale: Optional[str] = None, profile: Opt
         frame = store.read_metrics()
         if frame.empty:
             continue
-        finished = bool(frame["outer_iteration"].max() >= store.read_config().run.outer_iterations)
+        # the raw manifest: a plugin task's config would need its module to validate
+        total = store.read_manifest()["config"]["run"]["outer_iterations"]
+        finished = bool(frame["outer_iteration"].max() >= total)
         if finished_only and not finished:
             continue
         task = run.parent.parent.name

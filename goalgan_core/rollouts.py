@@ -105,6 +105,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
     if goal_horizons is not None:
         goal_horizons = np.asarray(goal_horizons, dtype=np.int64)
         horizon = int(goal_horizons.max())
+    n_slots = min(n_slots, getattr(task, "max_slots", None) or n_slots)  # e.g. a pool of gymnasium envs
     if unit == "episodes":
         n_slots = max(1, min(n_slots, budget))
     else:
@@ -174,6 +175,7 @@ def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[
             ep_start.append(start_point[ended].copy())
             ep_final.append(achieved[ended].copy())
             active[ended] = False
+            task.end_episodes(state[ended])
             start(ended)
     empty = np.zeros((0, task.goal_dim))
     episodes = Episodes(np.concatenate(ep_goal) if ep_goal else np.zeros(0, np.int64),

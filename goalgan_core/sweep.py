@@ -38,11 +38,6 @@ from goalgan_core.threads import THREADS_VAR
 
 EXECUTORS = ("local", "ray")
 
-SECONDS_PER_ITERATION = {"point-maze": 6.0, "multi-path-maze": 6.0, "maze": 6.0, "point-nd": 2.3,
-                         "free-ant": 28.0, "ant-maze": 42.0}
-"""Fallback projection for --dry-run when the output directory holds no finished run of a task:
-seconds per outer iteration measured on the 2-core development machine (quick scale, code
-profile, one run per core; supplement-profile maze runs take about 5 s)."""
 
 
 # ---------------------------------------------------------------------- the grid
@@ -88,19 +83,18 @@ def parse_seeds(text: str) -> list[int]:
 def expand_grid(envs: Sequence[str], methods: Sequence[str], seeds: Sequence[int],
                 dims: Sequence[int] = (2, 3, 4, 5, 6)) -> list[RunSpec]:
     """One RunSpec per (env, [dim,] method, seed); point-nd expands over ``dims``."""
-    from goalgan_core.config import ENVS, METHODS
+    from goalgan_core.config import METHODS
+    from goalgan_core.tasks import task_spec
 
     for env in envs:
-        if env not in ENVS:
-            raise ConfigError(f"env {env!r} is unknown; choose from {', '.join(ENVS)}")
-        if env == "maze":
-            raise ConfigError("env 'maze' needs a maze file per run; sweeps take the built-in mazes and point-nd")
+        if not task_spec(env).in_sweeps:
+            raise ConfigError(f"env {env!r} needs a maze file per run; sweeps take the built-in mazes and point-nd")
     for method in methods:
         if method not in METHODS:
             raise ConfigError(f"method {method!r} is unknown; choose from {', '.join(METHODS)}")
     specs = []
     for env in envs:
-        for dim in (dims if env == "point-nd" else [None]):
+        for dim in (dims if task_spec(env).takes_dim else [None]):
             specs += [RunSpec(env, m, s, dim) for m in methods for s in seeds]
     return specs
 
@@ -445,7 +439,9 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
     """The run list with each run's state and projected seconds, and the projected total.
 
     Seconds per outer iteration come from finished runs of the same task and method in ``out``
-    (their measured steps/s), else from SECONDS_PER_ITERATION."""
+    (their measured steps/s), else from the task's ``TaskSpec.seconds_per_iteration``."""
+    from goalgan_core.tasks import task_spec
+
     measured: dict[tuple[str, str], float] = {}
     rows = []
     for spec in specs:
@@ -457,7 +453,7 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
     for spec in specs:
         total = config_of(spec, scale, profile, overrides).run.outer_iterations
         done = max(0, iterations_done(run_dir(Path(out), scale, profile, spec)))
-        per_itr = measured.get((spec.task, spec.method), SECONDS_PER_ITERATION.get(spec.env, 6.0))
+        per_itr = measured.get((spec.task, spec.method), task_spec(spec.env).seconds_per_iteration)
         state = "done" if done >= total else ("partial" if done > 0 else "new")
         rows.append({"run": _name(spec), "state": state, "iterations": f"{done}/{total}",
                      "projected_s": max(0, total - done) * per_itr,

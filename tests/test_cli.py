@@ -17,7 +17,8 @@ def _run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["run", "--env", "moon", "--out", "x"], "invalid choice: 'moon'"),
+    (["run", "--env", "moon", "--out", "x"], "env 'moon' is unknown; choose one of point-maze"),
+    (["run", "--env", "nosuchmodule:make", "--out", "x"], "cannot import 'make' from module 'nosuchmodule'"),
     (["run", "--env", "point-maze", "--method", "magic", "--out", "x"], "invalid choice: 'magic'"),
     (["run", "--env", "point-maze", "--seed", "one", "--out", "x"], "invalid int value: 'one'"),
     (["run", "--env", "point-maze", "--set", "trpo.max_kl=5", "--out", "x"], "trpo.max_kl=5.0 must be in (0, 1)"),

@@ -15,7 +15,7 @@ def test_environment_yml_matches_pyproject():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     expected = set(project["dependencies"]) | set(project["optional-dependencies"]["notebooks"]) \
         | set(project["optional-dependencies"]["dev"]) | set(project["optional-dependencies"]["cluster"]) \
-        | set(project["optional-dependencies"]["logging"])
+        | set(project["optional-dependencies"]["logging"]) | set(project["optional-dependencies"]["examples"])
     lines = (ROOT / "environment.yml").read_text().splitlines()
     start = lines.index("  - pip:")
     listed = {line.strip()[2:] for line in lines[start + 1:] if line.strip().startswith("- ")}

@@ -35,6 +35,10 @@ class GoalTask(ABC):
         """Advance every episode one step; return (next_state, alive); alive=False ends an
         episode as a failure (e.g. the Ant falling over). Actions are clipped to [-1, 1]."""
 
+    def end_episodes(self, state: np.ndarray) -> None:
+        """The episodes of these rows ended (their slots restart); tasks that hold resources per
+        episode release them here (``envs.gym_adapter``)."""
+
     @abstractmethod
     def observe(self, state: np.ndarray) -> np.ndarray:
         """Agent observation (without the goal), shape (n, obs_dim)."""

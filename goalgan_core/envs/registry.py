@@ -17,7 +17,7 @@ import math
 import gymnasium
 import numpy as np
 
-from goalgan_core.config import ANT_ENVS, EnvConfig, EvalConfig
+from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.base import GoalTask
 from goalgan_core.envs.maps import MULTI_PATH_MAZE, U_MAZE
 from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
@@ -54,55 +54,75 @@ def load_maze(env: EnvConfig) -> Maze:
 
 
 def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
-    """Build the batched task an ``EnvConfig`` describes."""
-    evaluation = evaluation or EvalConfig()
-    if env.name in ANT_ENVS:
-        from goalgan_core.envs.ant import AntTask  # imports mujoco; point-mass runs do not need it
+    """Build the batched task an ``EnvConfig`` describes (its spec in ``goalgan_core.tasks``)."""
+    from goalgan_core.tasks import task_spec
 
-        ant = dict(epsilon=env.epsilon or ANT_EPSILON[env.name], horizon=env.horizon, eval_horizon=env.eval_horizon,
-                   obs_extras=env.obs_extras, eval_cell_resolution=evaluation.cell_resolution,
-                   eval_grid=max(1, math.isqrt(evaluation.n_goals)), contact_forces=env.contact_forces)
-        if env.name == "free-ant":
-            half = FREE_ANT_HALF_WIDTH * np.ones(2)
-            return AntTask(name="free-ant", goal_low=-half, goal_high=half, **ant)
-        maze = load_maze(env)
-        return AntTask(name="ant-maze" if env.maze_file is None else f"ant-{maze.name}", goal_low=maze.low,
-                       goal_high=maze.high, maze=maze, **ant)
-    common = dict(horizon=env.horizon, eval_horizon=env.eval_horizon, accel_max=env.accel_max,
-                  v_max=env.v_max, eval_cell_resolution=evaluation.cell_resolution,
-                  eval_n_goals=evaluation.n_goals)
-    if env.name == "point-nd":
-        n = env.dim
-        half = np.array([NDIM_FEASIBLE_HALF_WIDTHS[min(i, 2)] for i in range(n)])
-        return PointMassTask(
-            name=f"point-nd-{n}", dim=n,
-            goal_low=-NDIM_GOAL_HALF_WIDTH * np.ones(n), goal_high=NDIM_GOAL_HALF_WIDTH * np.ones(n),
-            epsilon=env.epsilon or ndim_epsilon(n), feasible_low=-half, feasible_high=half, **common)
+    return task_spec(env.name).factory(env, evaluation or EvalConfig())
+
+
+def _ant_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
+    from goalgan_core.envs.ant import AntTask  # imports mujoco; point-mass runs do not need it
+
+    ant = dict(epsilon=env.epsilon or ANT_EPSILON[env.name], horizon=env.horizon, eval_horizon=env.eval_horizon,
+               obs_extras=env.obs_extras, eval_cell_resolution=evaluation.cell_resolution,
+               eval_grid=max(1, math.isqrt(evaluation.n_goals)), contact_forces=env.contact_forces)
+    if env.name == "free-ant":
+        half = FREE_ANT_HALF_WIDTH * np.ones(2)
+        return AntTask(name="free-ant", goal_low=-half, goal_high=half, **ant)
+    maze = load_maze(env)
+    return AntTask(name="ant-maze" if env.maze_file is None else f"ant-{maze.name}", goal_low=maze.low,
+                   goal_high=maze.high, maze=maze, **ant)
+
+
+def _point_mass_common(env: EnvConfig, evaluation: EvalConfig) -> dict:
+    return dict(horizon=env.horizon, eval_horizon=env.eval_horizon, accel_max=env.accel_max, v_max=env.v_max,
+                eval_cell_resolution=evaluation.cell_resolution, eval_n_goals=evaluation.n_goals)
+
+
+def _ndim_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
+    n = env.dim
+    half = np.array([NDIM_FEASIBLE_HALF_WIDTHS[min(i, 2)] for i in range(n)])
+    return PointMassTask(
+        name=f"point-nd-{n}", dim=n,
+        goal_low=-NDIM_GOAL_HALF_WIDTH * np.ones(n), goal_high=NDIM_GOAL_HALF_WIDTH * np.ones(n),
+        epsilon=env.epsilon or ndim_epsilon(n), feasible_low=-half, feasible_high=half,
+        **_point_mass_common(env, evaluation))
+
+
+def _maze_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
     maze = load_maze(env)
     return PointMassTask(name=env.name if env.name != "maze" else maze.name, dim=2,
                          goal_low=maze.low, goal_high=maze.high,
-                         epsilon=env.epsilon or MAZE_EPSILON, maze=maze, **common)
+                         epsilon=env.epsilon or MAZE_EPSILON, maze=maze, **_point_mass_common(env, evaluation))
 
 
-ENV_IDS = {
-    "goalgan/PointMaze-v0": "point-maze",
-    "goalgan/MultiPathMaze-v0": "multi-path-maze",
-    "goalgan/Maze-v0": "maze",
-    "goalgan/PointND-v0": "point-nd",
-    "goalgan/FreeAnt-v0": "free-ant",
-    "goalgan/AntMaze-v0": "ant-maze",
-}
+BUILDERS = {"point-maze": _maze_task, "multi-path-maze": _maze_task, "maze": _maze_task, "point-nd": _ndim_task,
+            "free-ant": _ant_task, "ant-maze": _ant_task}
+"""The built-in tasks' factories, by name (their specs: ``goalgan_core.tasks.BUILTIN_TASKS``)."""
+
+
+def _env_ids() -> dict[str, str]:
+    from goalgan_core.tasks import BUILTIN_TASKS
+
+    return {spec.gym_id: spec.name for spec in BUILTIN_TASKS if spec.gym_id}
+
+
+ENV_IDS = _env_ids()
+"""gymnasium id -> task name of the built-in tasks."""
 
 
 def register_envs() -> None:
     """Register every goalgan env with gymnasium (idempotent)."""
+    from goalgan_core.tasks import TASKS
+
     for env_id, name in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
+        ant = TASKS[name].family == "ant"
         gymnasium.register(
             id=env_id,
             entry_point="goalgan_core.envs.gym_env:GoalGANEnv",
             vector_entry_point="goalgan_core.envs.gym_env:GoalGANVectorEnv",
-            max_episode_steps=500 if name in ANT_ENVS else EnvConfig().horizon,
-            kwargs={"name": name, **({"horizon": 500, "eval_horizon": 400} if name in ANT_ENVS else {})},
+            max_episode_steps=500 if ant else EnvConfig().horizon,
+            kwargs={"name": name, **({"horizon": 500, "eval_horizon": 400} if ant else {})},
         )

@@ -1,0 +1,133 @@
+"""The task registry: one declarative spec per task, and user tasks as plugins.
+
+A ``TaskSpec`` says how to build a task (``factory(env_cfg, eval_cfg) -> GoalTask``), which
+profile table fills its hyperparameters (``family``), its gymnasium id, budget rules and the cost
+estimate a sweep's ``--dry-run`` uses. ``make_task``, the profiles, the gymnasium registration,
+``goalgan sweep`` and the results tree all read it, so adding a task means adding one spec.
+
+Users add tasks three ways; each is recorded in ``config.json`` as ``env.name``, so a resumed run,
+a sweep worker or a Ray task builds the same task again:
+
+* ``register_task(name, factory)`` in their own code (the process that resumes must register it
+  again: the error says so);
+* ``--env module:factory``: ``factory`` imported from ``module`` in every process;
+* ``--env gym:ENV_ID``: any registered gymnasium goal env through ``envs.gym_adapter``
+  (``gym:module:ENV_ID`` imports ``module`` first, as ``gymnasium.make`` does).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+from goalgan_core.errors import ConfigError
+
+FAMILIES = ("maze", "point-nd", "ant", "generic")
+"""Profile tables (``profiles.py``): the point-mass mazes, the N-dim point mass, the Ant tasks,
+and ``generic`` for tasks the profiles know nothing about (the profile's algorithm values only;
+horizons and the like come from the task's ``defaults``)."""
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    """The ``--env`` / ``env.name`` of the task."""
+    factory: Callable[..., Any]
+    """``factory(env_cfg, eval_cfg) -> GoalTask``."""
+    family: str = "generic"
+    """Which profile table fills its hyperparameters (``FAMILIES``)."""
+    description: str = ""
+    gym_id: Optional[str] = None
+    """Registered with gymnasium under this id (built-in tasks)."""
+    defaults: dict[str, Any] = field(default_factory=dict)
+    """Dotted config values of this task, applied after the profile's (e.g. its horizon)."""
+    takes_dim: bool = False
+    """``--dim`` applies (the N-dim point mass)."""
+    takes_maze_file: bool = False
+    """``--maze-file`` applies."""
+    needs_maze_file: bool = False
+    in_sweeps: bool = True
+    """Can be swept without per-run arguments."""
+    paper_budget_at_quick: Optional[int] = None
+    """Outer iterations of the quick scale when it runs the paper's per-iteration budget."""
+    seconds_per_iteration: float = 6.0
+    """Fallback cost of an outer iteration for ``goalgan sweep --dry-run`` when the results tree
+    holds no finished run of the task: measured on the 2-core development machine (quick scale,
+    code profile, one run per core)."""
+
+
+def _builtin(name: str) -> Callable[..., Any]:
+    def factory(env, evaluation):
+        from goalgan_core.envs import registry
+
+        return registry.BUILDERS[name](env, evaluation)
+
+    factory.__qualname__ = f"builtin:{name}"
+    return factory
+
+
+BUILTIN_TASKS = (
+    TaskSpec("point-maze", _builtin("point-maze"), "maze", "point mass in the U-maze", "goalgan/PointMaze-v0",
+             seconds_per_iteration=6.0),
+    TaskSpec("multi-path-maze", _builtin("multi-path-maze"), "maze", "point mass in the multi-path maze",
+             "goalgan/MultiPathMaze-v0", paper_budget_at_quick=100, seconds_per_iteration=6.0),
+    TaskSpec("maze", _builtin("maze"), "maze", "point mass in a maze file", "goalgan/Maze-v0",
+             takes_maze_file=True, needs_maze_file=True, in_sweeps=False, seconds_per_iteration=6.0),
+    TaskSpec("point-nd", _builtin("point-nd"), "point-nd", "N-dim point mass", "goalgan/PointND-v0",
+             takes_dim=True, paper_budget_at_quick=100, seconds_per_iteration=2.3),
+    TaskSpec("free-ant", _builtin("free-ant"), "ant", "MuJoCo Ant on a plane, goals in [-5, 5]^2",
+             "goalgan/FreeAnt-v0", defaults={}, seconds_per_iteration=28.0),
+    TaskSpec("ant-maze", _builtin("ant-maze"), "ant", "MuJoCo Ant in the U-maze (or a maze file)",
+             "goalgan/AntMaze-v0", takes_maze_file=True, seconds_per_iteration=42.0),
+)
+TASKS: dict[str, TaskSpec] = {spec.name: spec for spec in BUILTIN_TASKS}
+
+
+def register_task(name: str, factory: Callable[..., Any], family: str = "generic",
+                  defaults: Optional[dict[str, Any]] = None, description: str = "") -> TaskSpec:
+    """Register a user task: ``factory(env_cfg, eval_cfg)`` returns a ``GoalTask`` (for a
+    gymnasium goal env, ``envs.gym_adapter.GymGoalTask``). Then ``build_config(env=name)``,
+    ``goalgan run --env name`` (in a process that registered it) and sweeps use it."""
+    if not name or ":" in name or "/" in name:
+        raise ConfigError(f"task name {name!r} is not usable (':' and '/' are reserved); use letters, digits and '-'")
+    if name in TASKS and TASKS[name].factory is not factory:
+        raise ConfigError(f"task {name!r} is registered already; choose another name")
+    if family not in FAMILIES:
+        raise ConfigError(f"family {family!r} is unknown; choose one of {', '.join(FAMILIES)}")
+    spec = TaskSpec(name, factory, family, description, defaults=dict(defaults or {}))
+    TASKS[name] = spec
+    return spec
+
+
+def task_spec(name: str) -> TaskSpec:
+    """The spec of a registered task, a ``module:factory`` plugin or a ``gym:ENV_ID`` env."""
+    if name in TASKS:
+        return TASKS[name]
+    if name.startswith("gym:"):
+        return _gym_spec(name)
+    if ":" in name:
+        module, _, attr = name.partition(":")
+        try:
+            factory = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as err:
+            raise ConfigError(f"env {name!r}: cannot import {attr!r} from module {module!r} ({err}); "
+                              f"check the module is importable here (PYTHONPATH)") from None
+        if not callable(factory):
+            raise ConfigError(f"env {name!r}: {module}.{attr} is not a callable factory(env_cfg, eval_cfg)")
+        return TaskSpec(name, factory, "generic", f"plugin {name}")
+    raise ConfigError(f"env {name!r} is unknown; choose one of {', '.join(TASKS)}, or use module:factory, "
+                      f"gym:ENV_ID, or goalgan_core.register_task in this process")
+
+
+def _gym_spec(name: str) -> TaskSpec:
+    from goalgan_core.envs.gym_adapter import gym_task_defaults, make_gym_task
+
+    env_id = name[len("gym:"):]
+    return TaskSpec(name, lambda env, evaluation: make_gym_task(env_id, env, evaluation), "generic",
+                    f"gymnasium env {env_id}", defaults=gym_task_defaults(env_id), in_sweeps=True,
+                    seconds_per_iteration=30.0)
+
+
+def builtin_names() -> tuple[str, ...]:
+    return tuple(spec.name for spec in BUILTIN_TASKS)

@@ -1,0 +1,110 @@
+"""Your own goal env: the task registry's plugins and the gymnasium goal-env adapter."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import goalgan_core
+from goalgan_core.cli import main
+from goalgan_core.envs.gym_adapter import GymGoalTask
+from goalgan_core.errors import ConfigError
+from goalgan_core.figures import repo_root
+from goalgan_core.tasks import register_task
+
+sys.path.insert(0, str(repo_root()))  # the examples/ of the checkout, as PYTHONPATH=. gives the CLI
+from examples.reach_goal_env import ReachGoalEnv, make_task  # noqa: E402
+
+REACH = "examples.reach_goal_env:make_task"
+SHORT = {"env.horizon": "60", "env.eval_horizon": "60"}
+
+
+def test_the_adapter_steps_a_pool_of_env_copies_as_batched_rows():
+    task = GymGoalTask(ReachGoalEnv, horizon=60, eval_n_goals=16)
+    rng = np.random.default_rng(0)
+    state = task.reset_batch(5, rng)
+    assert state.shape == (5, 1 + 2 + 2) and sorted(state[:, 0]) == [0, 1, 2, 3, 4]
+    state, alive = task.step_batch(state, np.ones((5, 2)))
+    np.testing.assert_allclose(task.achieved_goal(state), 0.05)  # one step of 0.05 along each axis
+    assert alive.all()
+    task.end_episodes(state[:2])  # two episodes end: their copies are reused, no new env is made
+    again = task.reset_batch(2, rng)
+    assert sorted(again[:, 0]) == [0, 1] and len(task._envs) == 5
+    # success is the env's own compute_reward (within 0.1)
+    assert task.within_epsilon(np.array([[0.0, 0.0], [0.5, 0.5]]), np.array([[0.05, 0.0], [0.0, 0.0]])).tolist() == \
+        [True, False]
+    assert task.test_goals().shape == (16, 2) and task.is_feasible(task.test_goals()).all()
+
+
+def test_register_task_and_module_factory_run_through_build_config_and_the_cli(tmp_path, capsys):
+    register_task("reach-goal-test", make_task)
+    cfg = goalgan_core.build_config("reach-goal-test", "goal-gan", scale="smoke", profile="code", overrides=SHORT)
+    in_python = goalgan_core.run_experiment(cfg, tmp_path / "python")
+    assert len(in_python) == 5
+    args = ["run", "--env", REACH, "--scale", "smoke", "--profile", "code", "--no-progress", "--set",
+            "env.horizon=60", "--set", "env.eval_horizon=60"]
+    assert main(args + ["--out", str(tmp_path / "cli")]) == 0
+    manifest = json.loads((tmp_path / "cli" / "config.json").read_text())
+    assert manifest["config"]["env"]["name"] == REACH  # the task, precisely
+    stored = pd.read_parquet(tmp_path / "cli" / "metrics.parquet")
+    pd.testing.assert_series_equal(stored["coverage"], in_python["coverage"])  # same task, config and seed
+    capsys.readouterr()
+    other = ["run", "--env", "point-maze", "--scale", "smoke", "--profile", "code", "--no-progress",
+             "--set", "env.horizon=60", "--set", "env.eval_horizon=60", "--out", str(tmp_path / "cli"), "--resume"]
+    assert main(other) == 2  # resuming with another task is refused
+    assert f"holds a run of env '{REACH}', not 'point-maze'" in capsys.readouterr().err
+
+
+def test_a_sweep_worker_builds_a_module_factory_task_in_its_own_process(tmp_path):
+    env = {"PYTHONPATH": str(repo_root()), "PATH": "/usr/bin:/bin"}
+    result = subprocess.run([sys.executable, "-m", "goalgan_core.cli", "sweep", "--envs", REACH, "--methods", "uniform",
+                             "--seeds", "0", "--scale", "smoke", "--profile", "code", "--out", str(tmp_path),
+                             "--jobs", "1", "--no-progress", "--set", "env.horizon=60", "--set", "env.eval_horizon=60"],
+                            capture_output=True, text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr
+    runs = goalgan_core.load_runs(tmp_path)
+    assert set(runs["task"]) == {REACH} and runs["finished"].all()
+
+
+def test_what_the_adapter_cannot_use_is_a_one_line_error():
+    import gymnasium
+    from gymnasium import spaces
+
+    class FlatEnv(gymnasium.Env):
+        observation_space = spaces.Box(-1, 1, (2,))
+        action_space = spaces.Box(-1, 1, (2,))
+
+    with pytest.raises(ConfigError, match="not a goal env: its observations must be a Dict"):
+        GymGoalTask(FlatEnv, horizon=10)
+
+    class Unbounded(ReachGoalEnv):
+        def __init__(self):
+            super().__init__()
+            box = spaces.Box(-np.inf, np.inf, (2,))
+            self.observation_space = spaces.Dict({"observation": box, "achieved_goal": box, "desired_goal": box})
+
+    with pytest.raises(ConfigError, match="desired-goal space is unbounded; give the goal box"):
+        GymGoalTask(Unbounded, horizon=10)
+    with pytest.raises(ConfigError, match="'no-such-env' is unknown"):
+        goalgan_core.build_config("no-such-env")
+
+
+def test_goal_gan_on_gymnasium_robotics_point_maze_raises_coverage():
+    pytest.importorskip("gymnasium_robotics")
+    cfg = goalgan_core.build_config("examples.pointmaze_umaze:make_task", "goal-gan", seed=0, scale="quick",
+                                    profile="code", overrides={"run.outer_iterations": "4", "trpo.batch_size": "5000",
+                                                               "env.horizon": "300", "env.eval_horizon": "300"})
+    metrics = goalgan_core.run_experiment(cfg)
+    assert metrics["coverage"].iloc[-1] > metrics["coverage"].iloc[0] + 0.05
+
+
+def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
+    text = (repo_root() / "README.md").read_text()
+    block = text.split("### Your own goal environment")[1].split("```python")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    assert len(namespace["metrics"]) == 5 and (tmp_path / "runs" / "reach" / "config.json").exists()
