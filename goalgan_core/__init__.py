@@ -16,11 +16,12 @@ from goalgan_core.profiles import build_config
 from goalgan_core.tasks import register_task
 
 
-def run_experiment(cfg, out_dir=None, **kwargs):
-    """Run (or resume) one experiment; see ``goalgan_core.experiment.run_experiment``."""
+def run_experiment(cfg, out_dir=None, task=None, callbacks=(), **kwargs):
+    """Run (or resume) one experiment, on ``task`` (a GoalTask object) or the task ``cfg.env``
+    names; see ``goalgan_core.experiment.run_experiment``."""
     from goalgan_core.experiment import run_experiment as _run
 
-    return _run(cfg, out_dir, **kwargs)
+    return _run(cfg, out_dir, task=task, callbacks=callbacks, **kwargs)
 
 
 def load_runs(results_dir, scale=None, profile=None, finished_only=False):

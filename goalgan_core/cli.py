@@ -81,6 +81,16 @@ def build_parser() -> argparse.ArgumentParser:
     figs.add_argument("--figures", default=None,
                       help="where figures, executed notebooks and reports go (default: paper_figures/ at quick, "
                            "paper_figures/<scale>/ at the other scales)")
+    conf = sub.add_parser("config", help="list the --set keys (--list), or print the resolved config of a run's arguments")
+    conf.add_argument("--list", action="store_true", help="every --set key with its type, default and meaning")
+    conf.add_argument("--env", default="point-maze", metavar="TASK")
+    conf.add_argument("--method", default="goal-gan", choices=METHODS)
+    conf.add_argument("--seed", type=int, default=0)
+    conf.add_argument("--scale", default="quick", choices=SCALES)
+    conf.add_argument("--profile", default="supplement", choices=PROFILES)
+    conf.add_argument("--dim", type=int, default=None)
+    conf.add_argument("--maze-file", default=None)
+    conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     rep = sub.add_parser("reproduce", help="recompute a stored run from its config and seed and compare its metrics")
     rep.add_argument("run_dir")
     rep.add_argument("--out", default=None, help="where the recomputed run goes (default: a temporary directory)")
@@ -144,6 +154,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _show(args)
         if args.command == "reproduce":
             return _reproduce(args)
+        if args.command == "config":
+            return _config(args)
         build_parser().print_help()
         return 2
     except GoalGANError as err:
@@ -246,6 +258,22 @@ def _figures(args: argparse.Namespace) -> int:
     for failure in failures:
         print(f"goalgan: error: figure failed: {failure}", file=sys.stderr)
     return 1 if failures else 0
+
+
+def _config(args: argparse.Namespace) -> int:
+    import json
+
+    from goalgan_core.config import config_keys
+    from goalgan_core.profiles import build_config
+
+    if args.list:
+        for row in config_keys():
+            print(f"{row['key']:32s} {row['type']:22s} default {row['default']:14s} {row['doc']}")
+        return 0
+    cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
+                       dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
+    print(json.dumps(cfg.to_dict(), indent=2, sort_keys=True, default=str))
+    return 0
 
 
 def _reproduce(args: argparse.Namespace) -> int:

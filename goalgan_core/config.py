@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from goalgan_core.errors import ConfigError
+from goalgan_core.methods import METHOD_SPECS
 
 ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-maze")
 """The built-in tasks (``goalgan_core.tasks``; user tasks: register_task, module:factory, gym:ENV_ID)."""
-METHODS = ("goal-gan", "uniform", "uniform-l2", "oracle", "oracle-feasible", "gan-fit-all",
-           "goal-gan-true-label", "goal-gan-progress", "self-play", "sagg-riac")
-"""Goal generators (SPEC §4, BASELINES.md); ``goalgan_core.goals.make_generator`` builds them."""
+METHODS = tuple(spec.name for spec in METHOD_SPECS)
+"""Goal generators of the paper (``goalgan_core.methods``, which also builds them)."""
 PROFILES = ("supplement", "code")
 SCALES = ("smoke", "quick", "paper")
 
@@ -35,8 +35,9 @@ class EnvConfig:
     """The goal-reaching task."""
 
     name: str = "point-maze"
-    """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file), point-nd, free-ant or
-    ant-maze (the Ant in the U-maze, or in maze_file)."""
+    """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file), point-nd, free-ant,
+    ant-maze (the Ant in the U-maze, or in maze_file), a registered task (register_task), a plugin
+    module:factory, or gym:ENV_ID (``goalgan_core.tasks``)."""
     dim: int = 2
     """Dimension N of the point mass (point-nd only; mazes are 2-D)."""
     maze_file: Optional[str] = None
@@ -518,3 +519,34 @@ def resolve_key(key: str) -> tuple[str, str, Any]:
     if name not in hints:
         raise ConfigError(f"--set key {key!r}: unknown key {name!r}; known keys of {section}: {', '.join(sorted(hints))}")
     return section, name, hints[name]
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The docstring under each field of a config dataclass (read from its source)."""
+    import ast
+    import inspect
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
+                and isinstance(getattr(nxt, "value", None), ast.Constant) and isinstance(nxt.value.value, str):
+            docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def config_keys() -> list[dict[str, str]]:
+    """Every ``--set`` key: section.key, type, default (before profiles and scales) and its doc."""
+    rows = []
+    for section in dataclasses.fields(ExperimentConfig):
+        cls = _section_class(section.name)
+        hints, docs = typing.get_type_hints(cls), field_docs(cls)
+        for f in dataclasses.fields(cls):
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            tp = hints[f.name]
+            name = getattr(tp, "__name__", None) if typing.get_origin(tp) is None else None
+            rows.append({"key": f"{section.name}.{f.name}", "type": name or str(tp).replace("typing.", ""),
+                         "default": repr(default), "doc": docs.get(f.name, "")})
+    return rows

@@ -25,6 +25,7 @@ import pandas as pd
 import torch
 
 from goalgan_core.config import ExperimentConfig
+from goalgan_core.envs.base import GoalTask
 from goalgan_core.envs.registry import make_task
 from goalgan_core.evaluation import Coverage, evaluate_coverage
 from goalgan_core.goals import GoalOutcomes, TeacherContext, make_generator
@@ -43,10 +44,10 @@ EVAL_STREAM = 1
 class Experiment:
     """All state of one run; ``step()`` performs one outer iteration and returns its metrics row."""
 
-    def __init__(self, cfg: ExperimentConfig) -> None:
+    def __init__(self, cfg: ExperimentConfig, task: GoalTask | None = None) -> None:
         self.cfg = cfg
         self.rng = seed_everything(cfg.run.seed)
-        self.task = make_task(cfg.env, cfg.eval)
+        self.task = task if task is not None else make_task(cfg.env, cfg.eval)
         self.policy = GaussianMLPPolicy(self.task.policy_input_dim, self.task.action_dim,
                                         cfg.policy.hidden_sizes, cfg.policy.init_std, cfg.policy.learn_std)
         self.baseline = LinearFeatureBaseline()
@@ -173,7 +174,7 @@ class Experiment:
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
                    progress: bool = False, until_iteration: int | None = None, deadline: float | None = None,
                    on_iteration: Callable[[dict[str, Any]], None] | None = None,
-                   callbacks: Sequence[Any] = ()) -> pd.DataFrame:
+                   callbacks: Sequence[Any] = (), task: GoalTask | None = None) -> pd.DataFrame:
     """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
 
     Stop conditions, for runs longer than one stretch of work (continue them with
@@ -183,13 +184,16 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     to an uninterrupted one (tested). ``on_iteration(row)`` is called after each stored
     iteration (sweeps use it for heartbeats and progress). ``callbacks``: objects with
     ``on_iteration(row)`` and optionally ``on_start(rows)`` and ``close()`` (``goalgan_core.logging``:
-    CSV, TensorBoard). Returns the metrics table.
+    CSV, TensorBoard). ``task``: a ``GoalTask`` object to train on instead of the one ``cfg.env``
+    names (its name and class are stored, and a resume must pass the same). Returns the metrics.
     """
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
     if store is not None:
-        cfg, resuming = store.create(cfg, resume)
-    exp = Experiment(cfg)
+        identity = None if task is None else {"name": str(task.name),
+                                              "class": f"{type(task).__module__}.{type(task).__qualname__}"}
+        cfg, resuming = store.create(cfg, resume, identity)
+    exp = Experiment(cfg, task)
     rows: list[dict[str, Any]] = []
     if resuming:
         exp.load_state_dict(store.load_state())

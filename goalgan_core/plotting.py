@@ -14,21 +14,14 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from typing import Sequence  # noqa: E402
 
+from goalgan_core.methods import METHOD_SPECS  # noqa: E402
 from goalgan_core.stats import bootstrap_ci  # noqa: E402
 
-METHOD_COLOURS = {"goal-gan": "tab:red", "uniform": "tab:green", "self-play": "tab:blue",
-                  "sagg-riac": "tab:orange", "uniform-l2": "tab:pink", "oracle": "tab:grey",
-                  "oracle-feasible": "tab:grey", "gan-fit-all": "tab:purple", "goal-gan-true-label": "tab:cyan",
-                  "goal-gan-progress": "tab:olive"}
-"""One colour per method, the paper's where it has one (SPEC §4)."""
-METHOD_LABELS = {"goal-gan": "Goal GAN (ours)", "uniform": "Uniform Sampling",
-                 "uniform-l2": "Uniform Sampling with L2 loss", "self-play": "Asymmetric Self-play",
-                 "sagg-riac": "SAGG-RIAC", "oracle": "Rejection Sampling (oracle)",
-                 "oracle-feasible": "Oracle (uniform feasible)", "gan-fit-all": "GAN fit all",
-                 "goal-gan-true-label": "Goal GAN true label", "goal-gan-progress": "Goal GAN progress"}
-"""Legend names of the paper's figures (SPEC §4; the paper spells 'Asymetric')."""
-METHOD_ORDER = ["goal-gan", "goal-gan-true-label", "goal-gan-progress", "gan-fit-all", "uniform", "uniform-l2",
-                "sagg-riac", "self-play", "oracle", "oracle-feasible"]
+METHOD_COLOURS = {spec.name: spec.colour for spec in METHOD_SPECS}
+"""One colour per method, the paper's where it has one (``goalgan_core.methods``)."""
+METHOD_LABELS = {spec.name: spec.legend for spec in METHOD_SPECS}
+"""Legend names of the paper's figures."""
+METHOD_ORDER = [spec.name for spec in METHOD_SPECS]
 """Legend order: Goal GAN first, then its variants, the baselines, the oracle last (as the paper's legends)."""
 CI_METHOD = "mean over seeds, 95% percentile bootstrap over seeds (2000 resamples, random_state=0)"
 

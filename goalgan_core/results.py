@@ -113,11 +113,13 @@ class RunStore:
         self.dir = Path(run_dir)
 
     # ----------------------------------------------------------------- creation / resume
-    def create(self, cfg: ExperimentConfig, resume: bool) -> tuple[ExperimentConfig, bool]:
+    def create(self, cfg: ExperimentConfig, resume: bool,
+               task_object: dict[str, str] | None = None) -> tuple[ExperimentConfig, bool]:
         """Prepare the directory. Returns (config to use, resuming?).
 
         A new run needs an empty or absent directory; ``resume`` needs a run of the same config
-        (the stored one is used so that nothing can drift).
+        (the stored one is used so that nothing can drift). ``task_object`` names a task passed
+        to ``run_experiment`` as an object (its name and class), stored and checked likewise.
         """
         config_path = self.dir / "config.json"
         if self.dir.exists() and not self.dir.is_dir():
@@ -134,6 +136,10 @@ class RunStore:
                 diff = _first_difference(stored.to_dict(), cfg.to_dict())
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
+            stored_object = self.read_manifest().get("task_object")
+            if stored_object != task_object:
+                raise ResultsError(f"{self.dir} holds a run of the task {stored_object or cfg.env.name!r}, "
+                                   f"not {task_object or cfg.env.name!r}; resume with the same task= or use another --out")
             return stored, self.state_path.exists()
         if self.dir.exists() and any(p for p in self.dir.iterdir()
                                      if not p.name.startswith(".") and p.name not in BOOKKEEPING_FILES):
@@ -146,6 +152,8 @@ class RunStore:
         except OSError as err:
             raise ResultsError(f"cannot write to {self.dir} ({err.strerror or err}); choose a writable --out") from None
         manifest = {"config": cfg.to_dict(), "versions": package_versions(), "git_revision": git_revision()}
+        if task_object is not None:
+            manifest["task_object"] = task_object
         atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())
         return cfg, False
 

@@ -1,3 +1,5 @@
+import json
+
 import pytest
 
 from goalgan_core.config import ExperimentConfig
@@ -81,3 +83,24 @@ def test_bad_values_raise_one_line_config_errors(kwargs, message):
     with pytest.raises(ConfigError, match=message) as err:
         build_config(**kwargs)
     assert "\n" not in str(err.value)
+
+
+def test_config_list_names_every_set_key_with_its_type_default_and_doc(capsys):
+    import dataclasses
+
+    from goalgan_core.cli import main
+    from goalgan_core.config import ExperimentConfig, resolve_key
+
+    assert main(["config", "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    listed = {line.split()[0] for line in lines}
+    every = {f"{s.name}.{f.name}" for s in dataclasses.fields(ExperimentConfig)
+             for f in dataclasses.fields(type(getattr(ExperimentConfig(), s.name)))}
+    assert listed == every
+    for key in every:
+        resolve_key(key)  # each listed key is accepted by --set
+    undocumented = [line.split()[0] for line in lines if len(line.split("default", 1)[1].split()) < 2]
+    assert not undocumented, f"fields without a docstring: {undocumented}"
+    assert main(["config", "--env", "point-nd", "--dim", "3", "--profile", "code", "--set", "trpo.max_kl=0.02"]) == 0
+    resolved = json.loads(capsys.readouterr().out)
+    assert resolved["env"]["dim"] == 3 and resolved["trpo"]["max_kl"] == 0.02

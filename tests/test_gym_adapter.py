@@ -108,3 +108,15 @@ def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
     namespace = {}
     exec(compile(block, "README.md", "exec"), namespace)
     assert len(namespace["metrics"]) == 5 and (tmp_path / "runs" / "reach" / "config.json").exists()
+
+
+def test_a_task_object_is_recorded_and_a_resume_needs_the_same(tmp_path):
+    cfg = goalgan_core.build_config("point-maze", "uniform", scale="smoke", profile="code")
+    task = make_task(cfg.env, cfg.eval)  # the reach env, passed as an object under the point-maze config
+    goalgan_core.run_experiment(cfg, tmp_path / "r", task=task, until_iteration=1)
+    manifest = json.loads((tmp_path / "r" / "config.json").read_text())
+    assert manifest["task_object"] == {"name": "reach-goal", "class": "goalgan_core.envs.gym_adapter.GymGoalTask"}
+    with pytest.raises(Exception, match="holds a run of the task"):
+        goalgan_core.run_experiment(cfg, tmp_path / "r", resume=True)  # without the object: refused
+    resumed = goalgan_core.run_experiment(cfg, tmp_path / "r", resume=True, task=make_task(cfg.env, cfg.eval))
+    assert list(resumed["outer_iteration"]) == [0, 1, 2, 3, 4]
