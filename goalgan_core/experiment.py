@@ -30,6 +30,7 @@ from goalgan_core.envs.registry import make_task
 from goalgan_core.evaluation import Coverage, evaluate_coverage
 from goalgan_core.goals import GoalOutcomes, TeacherContext, make_generator
 from goalgan_core.goals.labels import goid_labels, label_fractions
+from goalgan_core.learner.agent import PolicyLearner
 from goalgan_core.learner.baseline import LinearFeatureBaseline
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.learner.update import policy_update
@@ -52,7 +53,8 @@ class Experiment:
                                         cfg.policy.hidden_sizes, cfg.policy.init_std, cfg.policy.learn_std)
         self.baseline = LinearFeatureBaseline()
         self.generator = make_generator(cfg, self.task)
-        self.context = TeacherContext(self.task, lambda: self.policy.numpy_actor(), cfg.trpo.n_envs)
+        self.context = TeacherContext(self.task, lambda: self.policy.numpy_actor(), cfg.trpo.n_envs,
+                                      make_learner=lambda *spec: PolicyLearner(*spec, trpo=cfg.trpo))
         self.generator.bind(self.context)
         self.test_goals = self.task.test_goals()
         self.iteration = 0

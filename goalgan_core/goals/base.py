@@ -31,11 +31,22 @@ class GoalOutcomes(NamedTuple):
 
 class TeacherContext:
     """What a teacher may use besides its own state: the task, the current goal-reaching policy,
-    and rollouts of it whose steps are counted as teacher-only (``steps``)."""
+    rollouts of it whose steps are counted as teacher-only (``steps``), and ``make_learner`` for
+    a policy of its own: ``make_learner(input_dim, action_dim, hidden_sizes, init_std, learn_std)``
+    returns an object with ``actor()``, ``update(batch, rewards)``, ``policy`` and ``baseline``
+    (the loop passes ``learner.agent.PolicyLearner``)."""
 
-    def __init__(self, task: GoalTask, actor: Callable[[], Actor], n_slots: int) -> None:
+    def __init__(self, task: GoalTask, actor: Callable[[], Actor], n_slots: int,
+                 make_learner: Optional[Callable[..., object]] = None) -> None:
         self.task, self._actor, self.n_slots = task, actor, n_slots
+        self._make_learner = make_learner
         self.steps = 0
+
+    def make_learner(self, input_dim: int, action_dim: int, hidden_sizes: tuple[int, ...], init_std: float,
+                     learn_std: bool):
+        if self._make_learner is None:
+            raise RuntimeError("this teacher trains a policy of its own; build its TeacherContext with make_learner")
+        return self._make_learner(input_dim, action_dim, hidden_sizes, init_std, learn_std)
 
     def actor(self) -> Actor:
         """The current goal-reaching policy (Bob, in self-play)."""

@@ -17,9 +17,6 @@ import numpy as np
 
 from goalgan_core.config import SelfPlayConfig, TRPOConfig
 from goalgan_core.goals.base import GoalGenerator, TeacherContext
-from goalgan_core.learner.baseline import LinearFeatureBaseline
-from goalgan_core.learner.policy import GaussianMLPPolicy
-from goalgan_core.learner.update import policy_update
 from goalgan_core.rollouts import Batch, FixedGoalOrder, collect
 
 
@@ -46,8 +43,7 @@ def terminal_rewards(batch: Batch, per_episode: np.ndarray) -> np.ndarray:
 class SelfPlayGoals(GoalGenerator):
     def __init__(self, cfg: SelfPlayConfig, trpo: TRPOConfig) -> None:
         self.cfg, self.trpo = cfg, trpo
-        self.alice: GaussianMLPPolicy | None = None
-        self.alice_baseline = LinearFeatureBaseline()
+        self.alice = None  # her learner (policy, baseline, TRPO), from the context
         self._logs: dict[str, float] = {}
 
     def bind(self, context: TeacherContext) -> None:
@@ -55,8 +51,8 @@ class SelfPlayGoals(GoalGenerator):
         task = context.task
         # Alice's input is her observation and a zero goal slot (she has no goal; the code feeds
         # her the wrapped env's stale goal); her output has the STOP component last.
-        self.alice = GaussianMLPPolicy(task.policy_input_dim, task.action_dim + 1, self.cfg.alice_hidden,
-                                       self.cfg.alice_init_std, learn_std=True)
+        self.alice = context.make_learner(task.policy_input_dim, task.action_dim + 1, self.cfg.alice_hidden,
+                                          self.cfg.alice_init_std, True)
 
     def _stop(self, action: np.ndarray) -> np.ndarray:
         return np.tanh(action[:, -1]) > self.cfg.stop_threshold
@@ -67,7 +63,7 @@ class SelfPlayGoals(GoalGenerator):
         alice_horizon = cfg.horizon_factor * task.horizon
         no_goal = np.zeros((1, task.goal_dim))
         for _ in range(cfg.alice_iterations):
-            batch = collect(task, self.alice.numpy_actor(), no_goal, lambda k: np.zeros(k, dtype=np.int64), rng,
+            batch = collect(task, self.alice.actor(), no_goal, lambda k: np.zeros(k, dtype=np.int64), rng,
                             budget=self.trpo.batch_size, unit=self.trpo.batch_unit, horizon=alice_horizon,
                             n_slots=ctx.n_slots, stop=self._stop, goal_success=False)
             t_alice, points = batch.episodes.length, batch.episodes.final_achieved
@@ -78,8 +74,7 @@ class SelfPlayGoals(GoalGenerator):
             t_bob = np.empty(len(points))
             t_bob[bob.goal_index] = bob.length
             r_alice = alice_rewards(t_alice, t_bob, cfg.reward_scale)
-            stats = policy_update(self.alice, self.alice_baseline, batch, self.trpo,
-                                  rewards=terminal_rewards(batch, r_alice))
+            stats = self.alice.update(batch, rewards=terminal_rewards(batch, r_alice))
             ctx.steps += batch.n_steps + int(bob.length.sum())
         stopped = float(np.mean(t_alice < alice_horizon))
         self._logs = {"goals/alice_reward": float(r_alice.mean()), "goals/alice_length": float(t_alice.mean()),
@@ -91,8 +86,8 @@ class SelfPlayGoals(GoalGenerator):
         return dict(self._logs)
 
     def state_dict(self) -> dict:
-        return {"alice": self.alice.state_dict(), "alice_baseline": self.alice_baseline.state_dict()}
+        return {"alice": self.alice.policy.state_dict(), "alice_baseline": self.alice.baseline.state_dict()}
 
     def load_state_dict(self, state: dict) -> None:
-        self.alice.load_state_dict(state["alice"])
-        self.alice_baseline.load_state_dict(state["alice_baseline"])
+        self.alice.policy.load_state_dict(state["alice"])
+        self.alice.baseline.load_state_dict(state["alice_baseline"])
