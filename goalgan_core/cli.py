@@ -172,7 +172,7 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
                        dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
-    from goalgan_core.envs.registry import make_task
+    from goalgan_core.tasks import make_task
 
     make_task(cfg.env, cfg.eval)  # a bad maze file or env setting fails before the run directory exists
     until, deadline = _stop_condition(args)

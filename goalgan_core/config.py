@@ -63,16 +63,9 @@ class EnvConfig:
     rllab observation does; costs a forward pass per episode and step (see benchmarks/ant.py)."""
 
     def __post_init__(self) -> None:
-        from goalgan_core.tasks import task_spec
-
-        spec = task_spec(self.name)  # unknown names: one line listing the tasks
+        # which names exist, and what each task takes, is the task registry's (tasks.check_env)
+        _check(isinstance(self.name, str) and bool(self.name), f"env.name={self.name!r} must name a task")
         _check(2 <= self.dim <= 10, f"env.dim={self.dim} is out of range; use 2..10")
-        _check(not spec.needs_maze_file or self.maze_file is not None,
-               f"env {self.name!r} needs a maze file; pass --maze-file FILE")
-        _check(self.maze_file is None or spec.takes_maze_file,
-               f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {self.name!r})")
-        _check(not self.contact_forces or spec.family == "ant",
-               f"env.contact_forces is only for the Ant tasks (got env {self.name!r})")
         _check(self.obs_extras in ("rllab", "supplement"),
                f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")
         _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")

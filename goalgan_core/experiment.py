@@ -26,7 +26,7 @@ import torch
 
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.base import GoalTask
-from goalgan_core.envs.registry import make_task
+from goalgan_core.tasks import make_task
 from goalgan_core.evaluation import Coverage, evaluate_coverage
 from goalgan_core.goals import GoalOutcomes, TeacherContext, make_generator
 from goalgan_core.goals.labels import goid_labels, label_fractions

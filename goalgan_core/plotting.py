@@ -213,7 +213,7 @@ def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: b
     (bottom row) of one 2-D run (a ``results.RunStore``: a maze or Free Ant) at the given
     iterations. ``gan_only`` keeps the generator's samples (the first ``goals.n_new_goals`` of each
     list), not the replay's."""
-    from goalgan_core.envs.registry import make_task
+    from goalgan_core.tasks import make_task
 
     cfg = store.read_config()
     task = make_task(cfg.env, cfg.eval)

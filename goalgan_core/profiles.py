@@ -24,7 +24,7 @@ import dataclasses
 from typing import Any, Optional
 
 from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
-from goalgan_core.tasks import BUILTIN_TASKS, task_spec
+from goalgan_core.tasks import BUILTIN_TASKS, check_env, task_spec
 from goalgan_core.errors import ConfigError
 
 
@@ -256,6 +256,8 @@ def build_config(
     for key, text in (overrides or {}).items():
         section, name, tp = resolve_key(key)
         data[section][name] = parse_value(text, tp, key)
-    return ExperimentConfig.from_dict(data)
+    cfg = ExperimentConfig.from_dict(data)
+    check_env(cfg.env)
+    return cfg
 
 

@@ -1,9 +1,10 @@
 """The task registry: one declarative spec per task, and user tasks as plugins.
 
 A ``TaskSpec`` says how to build a task (``factory(env_cfg, eval_cfg) -> GoalTask``), which
-profile table fills its hyperparameters (``family``), its gymnasium id, budget rules and the cost
-estimate a sweep's ``--dry-run`` uses. ``make_task``, the profiles, the gymnasium registration,
-``goalgan sweep`` and the results tree all read it, so adding a task means adding one spec.
+profile table fills its hyperparameters (``family``), which arguments it takes, its budget rules
+and the cost estimate a sweep's ``--dry-run`` uses. ``make_task``, the profiles and
+``goalgan sweep`` read it, so adding a task means adding one spec (and, for a built-in with a
+gymnasium id, its line in ``envs.registry.ENV_IDS``).
 
 Users add tasks three ways; each is recorded in ``config.json`` as ``env.name``, so a resumed run,
 a sweep worker or a Ray task builds the same task again:
@@ -21,6 +22,9 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
+from goalgan_core.config import EnvConfig, EvalConfig
+from goalgan_core.envs.base import GoalTask
+from goalgan_core.envs.registry import BUILDERS
 from goalgan_core.errors import ConfigError
 
 FAMILIES = ("maze", "point-nd", "ant", "generic")
@@ -38,8 +42,6 @@ class TaskSpec:
     family: str = "generic"
     """Which profile table fills its hyperparameters (``FAMILIES``)."""
     description: str = ""
-    gym_id: Optional[str] = None
-    """Registered with gymnasium under this id (built-in tasks)."""
     defaults: dict[str, Any] = field(default_factory=dict)
     """Dotted config values of this task, applied after the profile's (e.g. its horizon)."""
     takes_dim: bool = False
@@ -57,29 +59,18 @@ class TaskSpec:
     code profile, one run per core)."""
 
 
-def _builtin(name: str) -> Callable[..., Any]:
-    def factory(env, evaluation):
-        from goalgan_core.envs import registry
-
-        return registry.BUILDERS[name](env, evaluation)
-
-    factory.__qualname__ = f"builtin:{name}"
-    return factory
-
-
 BUILTIN_TASKS = (
-    TaskSpec("point-maze", _builtin("point-maze"), "maze", "point mass in the U-maze", "goalgan/PointMaze-v0",
-             seconds_per_iteration=6.0),
-    TaskSpec("multi-path-maze", _builtin("multi-path-maze"), "maze", "point mass in the multi-path maze",
-             "goalgan/MultiPathMaze-v0", paper_budget_at_quick=100, seconds_per_iteration=6.0),
-    TaskSpec("maze", _builtin("maze"), "maze", "point mass in a maze file", "goalgan/Maze-v0",
-             takes_maze_file=True, needs_maze_file=True, in_sweeps=False, seconds_per_iteration=6.0),
-    TaskSpec("point-nd", _builtin("point-nd"), "point-nd", "N-dim point mass", "goalgan/PointND-v0",
-             takes_dim=True, paper_budget_at_quick=100, seconds_per_iteration=2.3),
-    TaskSpec("free-ant", _builtin("free-ant"), "ant", "MuJoCo Ant on a plane, goals in [-5, 5]^2",
-             "goalgan/FreeAnt-v0", defaults={}, seconds_per_iteration=28.0),
-    TaskSpec("ant-maze", _builtin("ant-maze"), "ant", "MuJoCo Ant in the U-maze (or a maze file)",
-             "goalgan/AntMaze-v0", takes_maze_file=True, seconds_per_iteration=42.0),
+    TaskSpec("point-maze", BUILDERS["point-maze"], "maze", "point mass in the U-maze", seconds_per_iteration=6.0),
+    TaskSpec("multi-path-maze", BUILDERS["multi-path-maze"], "maze", "point mass in the multi-path maze",
+             paper_budget_at_quick=100, seconds_per_iteration=6.0),
+    TaskSpec("maze", BUILDERS["maze"], "maze", "point mass in a maze file", takes_maze_file=True,
+             needs_maze_file=True, in_sweeps=False, seconds_per_iteration=6.0),
+    TaskSpec("point-nd", BUILDERS["point-nd"], "point-nd", "N-dim point mass", takes_dim=True,
+             paper_budget_at_quick=100, seconds_per_iteration=2.3),
+    TaskSpec("free-ant", BUILDERS["free-ant"], "ant", "MuJoCo Ant on a plane, goals in [-5, 5]^2",
+             seconds_per_iteration=28.0),
+    TaskSpec("ant-maze", BUILDERS["ant-maze"], "ant", "MuJoCo Ant in the U-maze (or a maze file)",
+             takes_maze_file=True, seconds_per_iteration=42.0),
 )
 TASKS: dict[str, TaskSpec] = {spec.name: spec for spec in BUILTIN_TASKS}
 
@@ -131,3 +122,20 @@ def _gym_spec(name: str) -> TaskSpec:
 
 def builtin_names() -> tuple[str, ...]:
     return tuple(spec.name for spec in BUILTIN_TASKS)
+
+
+def check_env(env: EnvConfig) -> TaskSpec:
+    """The checks of an ``EnvConfig`` that need its task's spec; returns the spec."""
+    spec = task_spec(env.name)
+    if spec.needs_maze_file and env.maze_file is None:
+        raise ConfigError(f"env {env.name!r} needs a maze file; pass --maze-file FILE")
+    if env.maze_file is not None and not spec.takes_maze_file:
+        raise ConfigError(f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {env.name!r})")
+    if env.contact_forces and spec.family != "ant":
+        raise ConfigError(f"env.contact_forces is only for the Ant tasks (got env {env.name!r})")
+    return spec
+
+
+def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
+    """Build the batched task an ``EnvConfig`` names: built-in, registered, plugin or gymnasium."""
+    return check_env(env).factory(env, evaluation or EvalConfig())

@@ -91,3 +91,12 @@ def test_uniform_goals_cover_the_box():
     gen = UniformGoals(np.array([-5.0, 0.0]), np.array([5.0, 1.0]), 300)
     goals = gen.sample(np.random.default_rng(0))
     assert goals.shape == (300, 2) and goals[:, 0].min() < -4 and goals[:, 1].max() > 0.9
+
+
+def test_every_method_of_the_registry_builds_a_generator_and_nothing_else_does():
+    from goalgan_core.config import METHODS
+    from goalgan_core.goals import GENERATORS
+    from goalgan_core.plotting import METHOD_COLOURS, METHOD_LABELS, METHOD_ORDER
+
+    assert set(GENERATORS) == set(METHODS) == set(METHOD_LABELS) == set(METHOD_COLOURS) == set(METHOD_ORDER)
+    assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order

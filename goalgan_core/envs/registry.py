@@ -19,6 +19,7 @@ import numpy as np
 
 from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.base import GoalTask
+from goalgan_core.errors import ConfigError
 from goalgan_core.envs.maps import MULTI_PATH_MAZE, U_MAZE
 from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
 from goalgan_core.envs.point_mass import PointMassTask
@@ -54,10 +55,11 @@ def load_maze(env: EnvConfig) -> Maze:
 
 
 def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
-    """Build the batched task an ``EnvConfig`` describes (its spec in ``goalgan_core.tasks``)."""
-    from goalgan_core.tasks import task_spec
-
-    return task_spec(env.name).factory(env, evaluation or EvalConfig())
+    """Build the built-in task an ``EnvConfig`` names (any task, user tasks included:
+    ``goalgan_core.tasks.make_task``)."""
+    if env.name not in BUILDERS:
+        raise ConfigError(f"env {env.name!r} is not a built-in task; build it with goalgan_core.tasks.make_task")
+    return BUILDERS[env.name](env, evaluation or EvalConfig())
 
 
 def _ant_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
@@ -101,24 +103,23 @@ BUILDERS = {"point-maze": _maze_task, "multi-path-maze": _maze_task, "maze": _ma
 """The built-in tasks' factories, by name (their specs: ``goalgan_core.tasks.BUILTIN_TASKS``)."""
 
 
-def _env_ids() -> dict[str, str]:
-    from goalgan_core.tasks import BUILTIN_TASKS
-
-    return {spec.gym_id: spec.name for spec in BUILTIN_TASKS if spec.gym_id}
-
-
-ENV_IDS = _env_ids()
-"""gymnasium id -> task name of the built-in tasks."""
+ENV_IDS = {
+    "goalgan/PointMaze-v0": "point-maze",
+    "goalgan/MultiPathMaze-v0": "multi-path-maze",
+    "goalgan/Maze-v0": "maze",
+    "goalgan/PointND-v0": "point-nd",
+    "goalgan/FreeAnt-v0": "free-ant",
+    "goalgan/AntMaze-v0": "ant-maze",
+}
+"""gymnasium id -> built-in task name."""
 
 
 def register_envs() -> None:
     """Register every goalgan env with gymnasium (idempotent)."""
-    from goalgan_core.tasks import TASKS
-
     for env_id, name in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
-        ant = TASKS[name].family == "ant"
+        ant = BUILDERS[name] is _ant_task
         gymnasium.register(
             id=env_id,
             entry_point="goalgan_core.envs.gym_env:GoalGANEnv",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Callable
+
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.base import GoalTask
 from goalgan_core.methods import method_spec
@@ -12,9 +14,42 @@ from goalgan_core.goals.sagg_riac import SaggRiacGoals
 from goalgan_core.goals.self_play import SelfPlayGoals
 from goalgan_core.goals.uniform import UniformGoals
 
+def _goal_gan(rule: str) -> Callable[[ExperimentConfig, GoalTask], GoalGenerator]:
+    def build(cfg: ExperimentConfig, task: GoalTask) -> GoalGenerator:
+        goals = cfg.goals
+        radius = goals.replay_radius if goals.replay_radius is not None else task.epsilon
+        return GoalGANGenerator(task.goal_low, task.goal_high, goals, radius, rule)
+
+    return build
+
+
+def _uniform(feasible: bool) -> Callable[[ExperimentConfig, GoalTask], GoalGenerator]:
+    def build(cfg: ExperimentConfig, task: GoalTask) -> GoalGenerator:
+        n = cfg.goals.n_new_goals + cfg.goals.n_old_goals
+        return UniformGoals(task.goal_low, task.goal_high, n, sampler=task.sample_feasible if feasible else None)
+
+    return build
+
+
+GENERATORS: dict[str, Callable[[ExperimentConfig, GoalTask], GoalGenerator]] = {
+    "goal-gan": _goal_gan("goid"),
+    "goal-gan-true-label": _goal_gan("goid"),  # the GOID labels come from new rollouts (goals.label_source)
+    "goal-gan-progress": _goal_gan("progress"),
+    "gan-fit-all": _goal_gan("all"),
+    "uniform": _uniform(False),
+    "uniform-l2": _uniform(False),  # the L2 reward is the env's (env.dist_reward_weight)
+    "sagg-riac": lambda cfg, task: SaggRiacGoals(task.goal_low, task.goal_high, cfg.sagg),
+    "self-play": lambda cfg, task: SelfPlayGoals(cfg.selfplay, cfg.trpo),
+    "oracle": lambda cfg, task: OracleGoals(cfg.oracle, cfg.goals.r_min, cfg.goals.r_max),
+    "oracle-feasible": _uniform(True),
+}
+"""What each method of ``goalgan_core.methods`` builds: ``build(cfg, task) -> GoalGenerator``."""
+
+
 def make_generator(cfg: ExperimentConfig, task: GoalTask) -> GoalGenerator:
     """The goal generator a config names (``run.method``), for a task's goal space."""
-    return method_spec(cfg.run.method).factory(cfg, task)
+    method_spec(cfg.run.method)  # one line naming the methods for an unknown one
+    return GENERATORS[cfg.run.method](cfg, task)
 
 
 __all__ = ["GoalGenerator", "GoalOutcomes", "TeacherContext", "GoalGANGenerator", "OracleGoals", "SaggRiacGoals",

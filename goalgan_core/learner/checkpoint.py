@@ -18,7 +18,7 @@ def load_policy(run_dir: str | Path, iteration: int | None = None) -> NumpyPolic
     ``act(observation, goal)`` takes the gymnasium env's observation and goal."""
     import torch
 
-    from goalgan_core.envs.registry import make_task
+    from goalgan_core.tasks import make_task
 
     store = RunStore(run_dir)
     cfg = store.read_config()
