@@ -262,8 +262,12 @@ class LocalExecutor:
 def ray_task_options(threads: int) -> dict:
     """Ray resources of one run: as many CPUs as the threads it steps its physics and TRPO on,
     and those threads set in the task's environment (Ray places the task on a node with that
-    many free CPUs, so runs sharing a node never oversubscribe it)."""
-    return {"num_cpus": threads, "max_retries": 0, "runtime_env": {"env_vars": {THREADS_VAR: str(threads)}}}
+    many free CPUs, so runs sharing a node never oversubscribe it). The driver's PYTHONPATH goes
+    along, so a ``module:factory`` task imports in the workers as it does here."""
+    env_vars = {THREADS_VAR: str(threads)}
+    if os.environ.get("PYTHONPATH"):
+        env_vars["PYTHONPATH"] = os.environ["PYTHONPATH"]
+    return {"num_cpus": threads, "max_retries": 0, "runtime_env": {"env_vars": env_vars}}
 
 
 class RayExecutor:

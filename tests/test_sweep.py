@@ -144,7 +144,7 @@ def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
     assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))
 
 
-def test_ray_tasks_get_the_cpus_and_threads_they_ask_for():
+def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
     ray = pytest.importorskip("ray")
     from goalgan_core.sweep import ray_task_options
     from goalgan_core.threads import THREADS_VAR
@@ -157,5 +157,7 @@ def test_ray_tasks_get_the_cpus_and_threads_they_ask_for():
 
         assert ray.get(probe.options(**ray_task_options(2)).remote()) == (2.0, "2")
         assert ray.get(probe.options(**ray_task_options(1)).remote()) == (1.0, "1")
+        monkeypatch.setenv("PYTHONPATH", "/some/where")  # a module:factory task's module travels along
+        assert ray_task_options(1)["runtime_env"]["env_vars"]["PYTHONPATH"] == "/some/where"
     finally:
         ray.shutdown()
