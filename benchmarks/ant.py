@@ -17,7 +17,7 @@ Env-steps per second, every number measured in this process:
                   500 steps in one call, same controls
 ``ours`` is the mean of a measurement at the start and one at the end (both are listed).
 
-An env step is one RK4 step of 0.02 s for our ant (SPEC §3.1); Ant-v5 does 5 Euler steps of
+An env step is one RK4 step of 0.02 s for our ant (supplement B.1; the rllab ant model); Ant-v5 does 5 Euler steps of
 0.01 s per env step, so the table also gives simulated seconds per wall second.
 Run: ``python benchmarks/ant.py [--quick]``; writes benchmarks/ant_results.json.
 """

@@ -150,7 +150,7 @@ class TRPOConfig:
 
 @dataclass(frozen=True)
 class GoalsConfig:
-    """Goal generation: Goal GAN (SPEC §1.2-§1.7), labels, replay; shared by all generators."""
+    """Goal generation: Goal GAN (paper §4, supplement A), labels, replay; shared by all generators."""
 
     n_new_goals: int = 200
     """Goals drawn from the generator per outer iteration (2/3 of the list)."""
@@ -199,7 +199,7 @@ class GoalsConfig:
     """Goal-space states visited by the current policy added to the replay each iteration
     (code: 10 000 in mazes; 0 = off)."""
     progress_threshold: float = 0.1
-    """goal-gan-progress: label 1 when |R̄_after - R̄_before| >= this (BASELINES.md §4, eps_LP)."""
+    """goal-gan-progress: label 1 when |R̄_after - R̄_before| >= this (supplement C, eps_LP)."""
     progress_rollouts: int = 3
     """goal-gan-progress: new rollouts per goal for each of the two success estimates."""
 
@@ -235,7 +235,7 @@ class GoalsConfig:
 
 @dataclass(frozen=True)
 class OracleConfig:
-    """Rejection-sampling oracle (SPEC §4): label uniform feasible goals with new rollouts, keep
+    """Rejection-sampling oracle (docs/methods.md): label uniform feasible goals with new rollouts, keep
     the GOID ones. Its labelling rollouts are counted as teacher steps, not training steps."""
 
     candidates: int = 300
@@ -262,7 +262,7 @@ MODE_DRAWS = ("per_goal", "fixed_counts")
 
 @dataclass(frozen=True)
 class SaggRiacConfig:
-    """SAGG-RIAC (BASELINES.md §2). Defaults: the supplement column of §2.7 and the [A] choices."""
+    """SAGG-RIAC (Baranes & Oudeyer 2013; docs/methods.md). Defaults: the supplement column of §2.7 and the [A] choices."""
 
     n_goals: int = 300
     """Goals self-generated per outer iteration (N_new; code 300, N-dim 200)."""
@@ -281,7 +281,7 @@ class SaggRiacConfig:
     'success': the episode's 0/1 success (every shipped launcher)."""
     interest: str = "window"
     """'window': 0.5 |mean(older) - mean(newer)| over the last min(n, zeta) entries;
-    'rllab_compat': the authors' slicing, divided by n (BASELINES.md §2.3 table)."""
+    'rllab_compat': the authors' slicing, divided by n (docs/methods.md)."""
     split_candidates: int = 50
     """Random (dimension, cut) candidates scored per split."""
     split_when_score_zero: bool = True
@@ -308,7 +308,7 @@ class SaggRiacConfig:
 
 @dataclass(frozen=True)
 class SelfPlayConfig:
-    """Asymmetric self-play adapted to goal reaching (BASELINES.md §3.2, the code's repeat variant)."""
+    """Asymmetric self-play adapted to goal reaching (docs/methods.md, the code's repeat variant)."""
 
     n_goals: int = 200
     """Alice final points drawn (with replacement) as Bob's goals per outer iteration."""
@@ -341,13 +341,13 @@ class SelfPlayConfig:
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """Coverage evaluation (SPEC §1.10)."""
+    """Coverage evaluation (supplement B.2; authors' maze_evaluate.py)."""
 
     cell_resolution: int = 4
     """Mazes: test goals at the centres of a k x k grid inside each free cell."""
     n_goals: int = 100
     """N-dim point mass: number of fixed test goals drawn uniformly from the feasible region.
-    Free Ant: a k x k grid over the goal box with k = floor(sqrt(n_goals)) (100: SPEC's 10 x 10)."""
+    Free Ant: a k x k grid over the goal box with k = floor(sqrt(n_goals)) (100: supplement B.2's 10 x 10)."""
     n_rollouts: int = 3
     """Rollouts per test goal (stochastic policy)."""
 
@@ -362,7 +362,7 @@ class RunConfig:
     """The outer loop and its bookkeeping."""
 
     method: str = "goal-gan"
-    """Goal generator, one of METHODS (SPEC §4)."""
+    """Goal generator, one of METHODS (docs/methods.md)."""
     seed: int = 0
     """Seed of every random stream of the run."""
     outer_iterations: int = 300

@@ -1,4 +1,4 @@
-"""Coverage (SPEC §1.10): mean success probability over a fixed set of feasible test goals.
+"""Coverage (supplement B.2; authors' maze_evaluate.py): mean success probability over a fixed set of feasible test goals.
 
 Each test goal gets ``n_rollouts`` episodes of the stochastic policy, all stepped as one batch;
 a rollout succeeds if the agent comes within epsilon of the goal before ``eval_horizon`` steps

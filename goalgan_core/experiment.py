@@ -1,13 +1,13 @@
 """The outer loop of Generative Goal Learning (paper Algorithm 1), wiring task, learner, goals.
 
-One outer iteration (SPEC §1.2, authors' order):
+One outer iteration (paper Algorithm 1, in the order of the authors' launchers):
 1. goals = generator.sample()          (Goal GAN: 200 from G(z) + noise, 100 from the replay)
 2. 5 TRPO iterations on episodes whose goals come from that list
 3. labels: R̄^g from the pooled TRPO rollouts (goals attempted >= 2 times), GOID = R_min..R_max
 4. generator.update(labels)            (Goal GAN: 200 GAN iterations, replay update)
 5. coverage over the test goals (logging only; drawn from its own random stream)
 Iteration 0 is the coverage of the initial policy; before it, the generator is initialised on
-goal-space states the initial policy visits (SPEC §1.7).
+goal-space states the initial policy visits (supplement A.2).
 
 Every method runs through this one loop; they differ only in the generator (``goals/``). Steps
 the policy trains on are ``env_steps``; steps a teacher spends on its own rollouts (labelling,

@@ -29,7 +29,7 @@ from goalgan_core.errors import ConfigError
 
 
 def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
-    """Profile values of the Ant tasks (SPEC §2 columns Free Ant and Ant Maze).
+    """Profile values of the Ant tasks (the authors' Ant launchers; docs/profiles.md).
 
     ``code``: the authors' Ant launchers (goal_ant/ant_gan.py, maze_ant/maze_ant_gan.py): 64-64
     tanh policy with learned std, gamma 0.99 / lambda 1 (rllab defaults), 100 000 steps per TRPO
@@ -85,7 +85,7 @@ def _family_values(profile: str, env: str, family: str) -> dict[str, Any]:
         return {k: v for k, v in maze.items() if k.startswith(GENERIC_KEYS)}
     if profile == "supplement":
         # Values the supplement states (B.3-B.5, A.1). Where it is silent we take the authors'
-        # code value (SPEC §6): LSGAN c = 1, fixed policy std and on-policy replay states in the
+        # code value (docs/profiles.md): LSGAN c = 1, fixed policy std and on-policy replay states in the
         # mazes, and the maze policy size: B.5's 32-32 tanh policy is the N-dim point mass's
         # ("accelerations in the N dimensions"); with it the U-maze plateaus at coverage ~0.53 at
         # the quick scale (measured, README), so mazes use the code's 64-64.
@@ -133,7 +133,7 @@ def _family_values(profile: str, env: str, family: str) -> dict[str, Any]:
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
     """Values a method implies (its defining switch), and its settings under a profile.
 
-    The SAGG-RIAC and self-play disputed choices (BASELINES.md §2.7, §3.2) take the supplement's
+    The SAGG-RIAC and self-play disputed choices (docs/methods.md) take the supplement's
     value in the ``supplement`` profile and the authors' launchers' value in ``code``.
     """
     values: dict[str, Any] = {}

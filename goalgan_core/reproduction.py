@@ -1,4 +1,4 @@
-"""The reproduction report: every row of the paper's acceptance table (SPEC §5.5) next to our
+"""The reproduction report: every row of the paper's acceptance table (docs/figures.md) next to our
 measured value, per hyperparameter profile.
 
 The paper's numbers live in ``goalgan_core/data/paper_targets.csv`` (our own file: numbers only,

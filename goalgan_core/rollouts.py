@@ -49,7 +49,7 @@ class Batch(NamedTuple):
 
 class GoalSchedule:
     """Goal per episode from a goal list: first every goal once in random order, then uniformly
-    with replacement (SPEC §1.8, rllab ``UniformListStateGenerator``). One schedule is shared by
+    with replacement (rllab-curriculum ``UniformListStateGenerator``). One schedule is shared by
     the TRPO iterations of an outer iteration."""
 
     def __init__(self, n_goals: int, rng: np.random.Generator) -> None:

@@ -1,4 +1,4 @@
-"""MuJoCo Ant tasks (SPEC §3.1-§3.3): model, walls, goal space, observation, stepping, runs."""
+"""MuJoCo Ant tasks (supplement B.1-B.2; the rllab ant): model, walls, goal space, observation, stepping, runs."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""Known-answer tests for the baselines and variants (BASELINES.md §2.8, §3.2, §4.1, SPEC §4)."""
+"""Known-answer tests for the baselines and variants (docs/methods.md)."""
 
 import numpy as np
 import pandas as pd
@@ -25,7 +25,7 @@ def test_interest_known_answers():
     assert interest([0, 0, 1, 1], zeta=4) == pytest.approx(0.5)
     assert interest([1, 0, 1], zeta=100) == pytest.approx(0.25)
     assert interest([1], zeta=100) == 0.0
-    # the authors' slicing gives a competence level here, not progress (BASELINES.md §2.3)
+    # the authors' slicing gives a competence level here, not progress (Baranes & Oudeyer 2013, competence progress)
     assert interest([1, 0, 1], zeta=100, rule="rllab_compat") == pytest.approx(2 / 3)
     # n >= zeta: both rules measure progress over the last zeta entries
     gam = [0.0] * 50 + [1.0] * 50

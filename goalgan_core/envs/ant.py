@@ -1,7 +1,7 @@
-"""Batched MuJoCo Ant: Free Ant and the Ant Maze (SPEC §3.1-§3.3) on the ``mujoco`` package.
+"""Batched MuJoCo Ant: Free Ant and the Ant Maze (supplement B.1-B.2; the rllab ant) on the ``mujoco`` package.
 
 The model is built in code with MuJoCo's model-editing API (``mujoco.MjSpec``), from the rllab
-ant's numbers (SPEC §3.1): torso sphere r = 0.25, four legs of capsules r = 0.08 with a hip
+ant's numbers (supplement B.1; the rllab ant model): torso sphere r = 0.25, four legs of capsules r = 0.08 with a hip
 (+-30 deg) and an ankle hinge (30..70 deg or -70..-30 deg), joint armature 1 and damping 1,
 friction (1, 0.5, 0.5), density 5, 8 motors with ctrlrange +-150, timestep 0.02 s with RK4.
 The authors' goal-marker body (two slide joints, non-colliding, excluded from the observation) is
@@ -44,7 +44,7 @@ from goalgan_core.envs.maze import Maze  # noqa: E402
 from goalgan_core.threads import run_threads  # noqa: E402
 
 TIMESTEP = 0.02
-"""Simulation step (s); one env step is one RK4 step, so 500 steps are 10 s (SPEC §3.1)."""
+"""Simulation step (s); one env step is one RK4 step, so 500 steps are 10 s (supplement B.1; the rllab ant model)."""
 
 CTRL_LIMIT = 150.0
 """Motor torque limit; policy outputs in [-1, 1] are scaled to [-150, 150] (rllab normalize)."""
@@ -53,7 +53,7 @@ INIT_QPOS = np.array([0.0, 0.0, 0.55, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0
 """Reset pose (rllab init_qpos): torso at height 0.55, upright, (hip, ankle) per leg; no noise."""
 
 TORSO_Z_RANGE = (0.3, 1.0)
-"""The episode ends (a failure) when the torso height leaves this range (SPEC §3.1)."""
+"""The episode ends (a failure) when the torso height leaves this range (supplement B.1; the rllab ant model)."""
 
 WALL_HEIGHT = 1.0
 """Height of a maze wall box (m); boxes stand on the floor."""

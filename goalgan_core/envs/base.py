@@ -72,7 +72,7 @@ class GoalTask(ABC):
         return np.concatenate([observation, goal], axis=1)
 
     def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
-        """Success indicator: within epsilon of a *feasible* goal (SPEC §1.9 only_feasible)."""
+        """Success indicator: within epsilon of a *feasible* goal (the authors' GoalExplorationEnv only_feasible)."""
         desired = np.asarray(desired, dtype=np.float64)
         return self.within_epsilon(achieved, desired) & self.is_feasible(desired)
 

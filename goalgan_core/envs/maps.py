@@ -5,7 +5,7 @@ line and 'cell_size = 2.0' sets the cell size.
 """
 
 U_MAZE = """\
-; U-maze of SPEC §3.3/§3.4 (rllab-curriculum maze_id=0), 2 m cells, start at the origin.
+; U-maze of supplement B.2 (rllab-curriculum maze_id=0), 2 m cells, start at the origin.
 cell_size = 2.0
 #####
 #...#
@@ -15,7 +15,7 @@ cell_size = 2.0
 """
 
 MULTI_PATH_MAZE = """\
-; Multi-path maze: SPEC §3.5 placeholder layout (the paper's layout was not recovered).
+; Multi-path maze: paper §5.2; our layout, the paper's was not recovered (the paper's layout was not recovered).
 ; Every free cell is reachable from the start along at least two routes.
 cell_size = 2.0
 #######

@@ -93,7 +93,7 @@ class Maze:
 
     def cell_grid(self, resolution: int) -> np.ndarray:
         """Coverage test goals: centres of a resolution x resolution grid in every free cell
-        (SPEC §1.10: 4 x 4 per 2 m cell gives 0.5 m spacing, 112 goals in the U-maze)."""
+        (supplement B.2; authors' maze_evaluate.py: 4 x 4 per 2 m cell gives 0.5 m spacing, 112 goals in the U-maze)."""
         offsets = (np.arange(resolution) + 0.5) / resolution - 0.5
         ox, oy = np.meshgrid(offsets, offsets, indexing="xy")
         sub = self.cell_size * np.stack([ox.ravel(), oy.ravel()], axis=1)

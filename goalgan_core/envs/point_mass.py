@@ -1,6 +1,6 @@
 """Batched point mass: an N-dimensional double integrator, in a maze or in a box.
 
-State ``s = (p, v)`` with ``p, v`` in R^N, time step ``DT = 0.02`` s. One step (SPEC §3.4/§3.6):
+State ``s = (p, v)`` with ``p, v`` in R^N, time step ``DT = 0.02`` s. One step (supplement B.3):
 
     a  = clip(action, -1, 1) * accel_max
     v' = clip(v + a * DT, -v_max, v_max)

@@ -2,12 +2,12 @@
 
 Registered ids (single env with Dict observations; ``gymnasium.make_vec`` gives the batched one):
 
-* ``goalgan/PointMaze-v0``      point mass in the U-maze (SPEC §3.3/§3.4)
-* ``goalgan/MultiPathMaze-v0``  point mass in the multi-path maze (SPEC §3.5 placeholder layout)
+* ``goalgan/PointMaze-v0``      point mass in the U-maze (supplement B.2)
+* ``goalgan/MultiPathMaze-v0``  point mass in the multi-path maze (paper §5.2; our layout, the paper's was not recovered)
 * ``goalgan/Maze-v0``           point mass in a user maze: ``gymnasium.make(..., maze_file=F)``
-* ``goalgan/PointND-v0``        N-dim point mass (SPEC §3.6): ``gymnasium.make(..., dim=N)``
-* ``goalgan/FreeAnt-v0``        MuJoCo Ant on an open plane, goals in [-5, 5]^2 (SPEC §3.2)
-* ``goalgan/AntMaze-v0``        MuJoCo Ant in the U-maze (SPEC §3.3), or ``maze_file=F``
+* ``goalgan/PointND-v0``        N-dim point mass (paper §5.3, supplement B.3): ``gymnasium.make(..., dim=N)``
+* ``goalgan/FreeAnt-v0``        MuJoCo Ant on an open plane, goals in [-5, 5]^2 (supplement B.1)
+* ``goalgan/AntMaze-v0``        MuJoCo Ant in the U-maze (supplement B.2), or ``maze_file=F``
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
 from goalgan_core.envs.point_mass import PointMassTask
 
 MAZE_EPSILON = 0.3
-"""Success radius of the point-mass mazes (authors' point-maze launchers, SPEC §2)."""
+"""Success radius of the point-mass mazes (authors' point-maze launchers, docs/profiles.md)."""
 
 NDIM_GOAL_HALF_WIDTH = 5.0
 """N-dim goal box [-5, 5]^N."""
@@ -35,15 +35,15 @@ NDIM_FEASIBLE_HALF_WIDTHS = (1.0, 5.0, 0.3)
 
 
 def ndim_epsilon(dim: int) -> float:
-    """Success radius of the N-dim point mass, 0.3 * sqrt(N / 2) (SPEC §3.6)."""
+    """Success radius of the N-dim point mass, 0.3 * sqrt(N / 2) (paper §5.3, supplement B.3)."""
     return 0.3 * math.sqrt(dim / 2)
 
 
 FREE_ANT_HALF_WIDTH = 5.0
-"""Free Ant goal box [-5, 5]^2, all of it feasible (SPEC §3.2)."""
+"""Free Ant goal box [-5, 5]^2, all of it feasible (supplement B.1)."""
 
 ANT_EPSILON = {"free-ant": 0.5, "ant-maze": 1.0}
-"""Success radius of the Ant tasks in metres (authors' terminal_eps, SPEC §1.9)."""
+"""Success radius of the Ant tasks in metres (authors' terminal_eps, curriculum/envs/goal_env.py)."""
 
 
 def load_maze(env: EnvConfig) -> Maze:

@@ -4,7 +4,7 @@ Per outer iteration the loop calls ``sample(rng)`` for the goal list, trains the
 then ``update(outcomes, visited, rng)`` with what happened. A generator that needs rollouts of
 its own (the oracle's rejection sampling, learning-progress labels, self-play's Alice) gets them
 from the ``TeacherContext`` the loop binds to it, which counts those steps apart from the
-policy's training steps (BASELINES.md §1: ``teacher_env_steps`` vs ``env_steps``).
+policy's training steps (docs/methods.md: ``teacher_env_steps`` vs ``env_steps``).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Goal GAN (SPEC §1.4-§1.7): an LSGAN whose discriminator also learns the GOID labels.
+"""Goal GAN (paper §4.2, supplement A and B.4): an LSGAN whose discriminator also learns the GOID labels.
 
 With label y_g for each training goal and constants (a, b, c) (Mao et al.'s LSGAN):
 
@@ -119,12 +119,12 @@ class GoalGANGenerator(GoalGenerator):
     """Goal GAN curriculum: 2/3 goals from the GAN (plus noise, clipped to the box) and 1/3 from
     the replay buffer; the GAN is retrained each iteration on the goals' labels.
 
-    ``label_rule`` selects the variant (SPEC §4):
+    ``label_rule`` selects the variant (docs/methods.md):
 
     * ``goid`` (Goal GAN): y_g = GOID from the loop's labels; GOID goals enter the replay.
     * ``all`` (GAN fit all): every attempted goal labelled 1 and put in the replay, so the GAN
       fits everything tried and only the noise widens the set.
-    * ``progress`` (Goal GAN progress, BASELINES.md §4): the success probability of each goal is
+    * ``progress`` (Goal GAN progress, supplement C): the success probability of each goal is
       estimated from ``progress_rollouts`` new rollouts before and after the policy update;
       y_g = 1 when it changed by at least ``progress_threshold``. Those rollouts are teacher steps.
     """
@@ -141,7 +141,7 @@ class GoalGANGenerator(GoalGenerator):
         self._snapshot: dict[str, np.ndarray] = {}
 
     def initialize(self, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
-        """Fit the GAN to the states the initial policy visits, all labelled 1 (SPEC §1.7)."""
+        """Fit the GAN to the states the initial policy visits, all labelled 1 (supplement A.2)."""
         d, g = self.gan.train(visited, np.ones(len(visited)), self.cfg.pretrain_iterations, rng)
         return {"goals/pretrain_d_loss": d, "goals/pretrain_g_loss": g}
 

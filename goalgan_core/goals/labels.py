@@ -1,4 +1,4 @@
-"""GOID labels: y_g = 1{R_min <= R̄^g(pi) <= R_max} over goals attempted often enough (SPEC §1.3)."""
+"""GOID labels: y_g = 1{R_min <= R̄^g(pi) <= R_max} over goals attempted often enough (paper §4.1)."""
 
 from __future__ import annotations
 

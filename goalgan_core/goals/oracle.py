@@ -1,4 +1,4 @@
-"""Rejection-sampling oracle (SPEC §4, BASELINES.md §1): each outer iteration, label uniformly
+"""Rejection-sampling oracle (docs/methods.md): each outer iteration, label uniformly
 drawn *feasible* goals with new rollouts of the current policy and keep the GOID ones, round
 after round, until enough are kept. An upper bound, not a method: its labelling costs orders of
 magnitude more rollouts, counted as teacher steps (``teacher_env_steps``), not on the x-axis.

@@ -1,4 +1,4 @@
-"""Regularised replay buffer of goals with a novelty radius (supplement A.1, SPEC §1.6).
+"""Regularised replay buffer of goals with a novelty radius (supplement A.1, the authors' curriculum/state/utils.py StateCollection).
 
 A candidate is kept only if it is farther than ``radius`` from every goal already in the buffer;
 candidates are also thinned against each other, greedily in order. The buffer never shrinks.

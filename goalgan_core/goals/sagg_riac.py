@@ -1,5 +1,5 @@
 """SAGG-RIAC (Baranes & Oudeyer 2013) in the batch form of the Goal GAN supplement (F.2,
-"Generative Goal with Sagg-RIAC"), specified in BASELINES.md §2.
+"Generative Goal with Sagg-RIAC"), specified in Baranes & Oudeyer 2013; docs/methods.md.
 
 The goal box is split recursively into regions; each region keeps its (goal, competence) entries
 in arrival order. A region's *interest* is the change of competence over its last ``zeta``
@@ -23,7 +23,7 @@ Cut = tuple[int, float]
 
 # ---------------------------------------------------------------------- pure pieces (tested by hand)
 def interest(competences: np.ndarray, zeta: int, rule: str = "window") -> float:
-    """Competence progress of one region's entries (oldest first), BASELINES.md §2.3."""
+    """Competence progress of one region's entries (oldest first), Baranes & Oudeyer 2013, competence progress."""
     gam = np.asarray(competences, dtype=np.float64)
     n = len(gam)
     if rule == "rllab_compat":  # the authors' slices with Python's negative-index semantics, / n

@@ -1,5 +1,5 @@
 """Asymmetric self-play (Sukhbaatar et al. 2017) adapted to goal reaching, as in the authors'
-code (BASELINES.md §3.2, the "repeat" variant).
+code (docs/methods.md, the "repeat" variant).
 
 Alice is a policy of her own with one extra action component, STOP (she stops when
 tanh(a_stop) > stop_threshold), and a horizon of ``horizon_factor * T``. Where she stops, mapped

@@ -1,4 +1,4 @@
-"""Uniform baselines (SPEC §4): goals uniform over the whole goal box every outer iteration
+"""Uniform baselines (docs/methods.md): goals uniform over the whole goal box every outer iteration
 (Uniform Sampling, also with the L2 reward), or uniform over the feasible set (the N-dim
 "oracle"). No curriculum and no replay."""
 

@@ -1,4 +1,4 @@
-"""Linear feature value baseline of rllab (SPEC §1.8), fitted by ridge regression.
+"""Linear feature value baseline of rllab (supplement B.5, rllab), fitted by ridge regression.
 
 Features per step: observation clipped to +-10, its square, t/100 and its square and cube, and a
 constant. As in rllab, advantages of a batch use the baseline fitted on the *previous* batch, then
