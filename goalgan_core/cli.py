@@ -78,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")
     figs.add_argument("--jobs", type=int, default=2, help="runs computed in parallel when missing")
     figs.add_argument("--results", default="results", help="results tree (reused and resumed)")
+    figs.add_argument("--no-compute", action="store_true", help="only re-plot from the runs in --results")
+    figs.add_argument("--unfinished", action="store_true",
+                      help="figures that can (fig02) also draw runs still in progress, saying how far they got")
     figs.add_argument("--figures", default=None,
                       help="where figures, executed notebooks and reports go (default: paper_figures/ at quick, "
                            "paper_figures/<scale>/ at the other scales)")
@@ -254,7 +257,8 @@ def _figures(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs} must be >= 1")
     only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only else None
-    failures = run_figures(args.scale, only, args.jobs, args.results, args.figures)
+    failures = run_figures(args.scale, only, args.jobs, args.results, args.figures, compute=not args.no_compute,
+                           unfinished=args.unfinished)
     for failure in failures:
         print(f"goalgan: error: figure failed: {failure}", file=sys.stderr)
     return 1 if failures else 0

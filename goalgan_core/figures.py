@@ -211,8 +211,10 @@ def _display_path(path: Path) -> Path:
 
 def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs: int = 2,
                 results_dir: str | Path = "results", figure_dir: str | Path | None = None,
-                notebook_dir: str | Path | None = None, log=print) -> list[str]:
-    """Execute the figure notebooks with papermill, computing the runs they miss; returns the
+                notebook_dir: str | Path | None = None, log=print, compute: bool = True,
+                unfinished: bool = False) -> list[str]:
+    """Execute the figure notebooks with papermill, computing the runs they miss unless not
+    ``compute``; ``unfinished``: notebooks that can draw runs in progress do. Returns the
     failures (name: error). ``figure_dir`` None: ``default_figure_dir(scale)``."""
     import papermill
 
@@ -235,7 +237,8 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
             with _kernel_stderr(log):
                     papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
                                            parameters={"scale": scale, "results_dir": str(results_dir),
-                                                       "figure_dir": str(figure_dir), "jobs": jobs, "compute": True},
+                                                       "figure_dir": str(figure_dir), "jobs": jobs, "compute": compute,
+                                                       **({"unfinished": True} if unfinished else {})},
                                            kernel_name="python3", progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end
