@@ -160,7 +160,7 @@ def test_falling_over_ends_the_episode(free_ant):
     assert not alive[0]
 
 
-def test_ant_smoke_runs_learn_nothing_fake_and_are_deterministic(tmp_path, capsys):
+def test_ant_smoke_runs_spend_their_batch_budget_and_are_deterministic(tmp_path, capsys):
     for env in ("free-ant", "ant-maze"):
         outs = []
         for k in range(2):
@@ -169,10 +169,19 @@ def test_ant_smoke_runs_learn_nothing_fake_and_are_deterministic(tmp_path, capsy
                          "--out", str(out), "--no-progress"]) == 0
             outs.append(out)
         a, b = (RunStore(o).read_metrics().drop(columns=["wall_time_s"]) for o in outs)
-        assert len(a) == 4 and (a["env_steps"].diff().dropna() > 0).all()
-        assert a.equals(b)
         cfg = json.loads((outs[0] / "config.json").read_text())["config"]
-        assert cfg["env"]["name"] == env and cfg["env"]["horizon"] == 100
+        trpo, horizon = cfg["trpo"], cfg["env"]["horizon"]
+        assert cfg["env"]["name"] == env and trpo["overshoot"] == "episode"
+        # each TRPO batch holds its budget and less than one episode more (rllab's whole paths)
+        per_iteration = a["env_steps"].diff().dropna()
+        low, high = trpo["inner_iterations"] * trpo["batch_size"], trpo["inner_iterations"] * (trpo["batch_size"] + horizon)
+        assert len(a) == 4 and per_iteration.between(low, high - 1).all(), (per_iteration.tolist(), low, high)
+        # coverage is the mean success over the stored map, whose rates are k / n_rollouts
+        cov = RunStore(outs[0]).read_arrays("coverage", 3)
+        assert a["coverage"].iloc[3] == pytest.approx(cov["success_rate"].mean())
+        n = cfg["eval"]["n_rollouts"]
+        np.testing.assert_allclose(cov["success_rate"] * n, np.round(cov["success_rate"] * n))
+        assert a.equals(b)
 
 
 def test_ant_config_errors_are_one_line(tmp_path, capsys):

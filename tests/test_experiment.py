@@ -105,8 +105,14 @@ def test_run_directory_holds_config_metrics_goals_maps_and_checkpoints(smoke_cfg
 @pytest.mark.parametrize("env, method, dim", [("point-maze", "uniform", None), ("multi-path-maze", "goal-gan", None),
                                               ("point-nd", "goal-gan", 3)])
 def test_smoke_runs_of_other_envs_and_methods(env, method, dim):
-    df = run_experiment(build_config(env, method, seed=0, scale="smoke", dim=dim))
-    assert len(df) == 5 and df["coverage"].between(0, 1).all()
+    from goalgan_core.tasks import make_task
+
+    cfg = build_config(env, method, seed=0, scale="smoke", dim=dim)
+    df = run_experiment(cfg)
+    # coverage = mean over the test goals of k_g / n_rollouts: a multiple of 1 / (goals x rollouts)
+    cells = len(make_task(cfg.env, cfg.eval).test_goals()) * cfg.eval.n_rollouts
+    assert len(df) == 5
+    np.testing.assert_allclose(df["coverage"] * cells, np.round(df["coverage"] * cells), atol=1e-9)
 
 
 def _files(root):
