@@ -202,6 +202,22 @@ class GoalsConfig:
     """goal-gan-progress: label 1 when |R̄_after - R̄_before| >= this (supplement C, eps_LP)."""
     progress_rollouts: int = 3
     """goal-gan-progress: new rollouts per goal for each of the two success estimates."""
+    gan_scale: str = "2r"
+    """How goals are normalised for the GAN: x = (g - centre) / (2 r) ('2r', the authors' code
+    since its commit 62e663a9, "allow state_bounds") or (g - centre) / r ('r', before it), with r
+    the goal box's half-width (docs/fidelity.md)."""
+    rmsprop_init: float = 0.0
+    """Initial value of RMSProp's squared-gradient accumulator for both GAN networks: 0 as in
+    torch, 1 as in TF1's RMSPropOptimizer, which the authors' code used (their first GAN steps
+    were far smaller)."""
+    init_state_order: str = "time"
+    """Order in which the GAN pretraining sees the initial policy's visited states: 'time' (all
+    parallel episodes step by step) or 'episode' (each episode's steps in a row, as the authors'
+    generate_initial_goals ran episodes one after another)."""
+    replay_state_source: str = "trpo"
+    """Where the replay_on_policy states come from: 'trpo' (the last TRPO batch, whose goals are
+    the curriculum's) or 'uniform' (new rollouts towards goals uniform over the goal box, as the
+    authors' generate_initial_goals; teacher steps)."""
 
     def __post_init__(self) -> None:
         _check(self.n_new_goals >= 1, f"goals.n_new_goals={self.n_new_goals} must be >= 1")
@@ -231,6 +247,12 @@ class GoalsConfig:
         _check(self.replay_on_policy >= 0, f"goals.replay_on_policy={self.replay_on_policy} must be >= 0")
         _check(0 < self.progress_threshold <= 1, f"goals.progress_threshold={self.progress_threshold} must be in (0, 1]")
         _check(self.progress_rollouts >= 1, f"goals.progress_rollouts={self.progress_rollouts} must be >= 1")
+        _check(self.gan_scale in ("2r", "r"), f"goals.gan_scale={self.gan_scale!r} is unknown; use '2r' or 'r'")
+        _check(self.rmsprop_init >= 0, f"goals.rmsprop_init={self.rmsprop_init} must be >= 0")
+        _check(self.init_state_order in ("time", "episode"),
+               f"goals.init_state_order={self.init_state_order!r} is unknown; use 'time' or 'episode'")
+        _check(self.replay_state_source in ("trpo", "uniform"),
+               f"goals.replay_state_source={self.replay_state_source!r} is unknown; use 'trpo' or 'uniform'")
 
 
 @dataclass(frozen=True)
@@ -350,6 +372,9 @@ class EvalConfig:
     Free Ant: a k x k grid over the goal box with k = floor(sqrt(n_goals)) (100: supplement B.2's 10 x 10)."""
     n_rollouts: int = 3
     """Rollouts per test goal (stochastic policy)."""
+    fresh_goals: bool = False
+    """Draw n_goals new feasible goals at every evaluation (the authors' N-dim estimator, with
+    n_rollouts = 1) instead of one fixed set of test goals."""
 
     def __post_init__(self) -> None:
         _check(self.cell_resolution >= 1, f"eval.cell_resolution={self.cell_resolution} must be >= 1")

@@ -72,7 +72,10 @@ class Experiment:
         goals = self.task.sample_goal_box(max(1, n // self.task.horizon + 1), self.rng)
         batch = collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
                         budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
-        visited = batch.achieved[batch.active]
+        if self.cfg.goals.init_state_order == "episode":  # a slot's episodes, each whole, one after another
+            visited = batch.achieved.transpose(1, 0, 2)[batch.active.T]
+        else:
+            visited = batch.achieved[batch.active]
         starts = self.task.achieved_goal(self.task.reset_batch(len(batch.episodes.length), self.rng))
         visited = np.concatenate([starts, visited])[:n]
         logs = self.generator.initialize(visited, self.rng)
@@ -80,7 +83,18 @@ class Experiment:
 
     def evaluate(self) -> Coverage:
         rng = derived_rng(self.cfg.run.seed, EVAL_STREAM, self.iteration)
-        return evaluate_coverage(self.task, self.policy.numpy_actor(), rng, self.cfg.eval.n_rollouts, self.test_goals)
+        goals = self.task.sample_feasible(self.cfg.eval.n_goals, rng) if self.cfg.eval.fresh_goals else self.test_goals
+        return evaluate_coverage(self.task, self.policy.numpy_actor(), rng, self.cfg.eval.n_rollouts, goals)
+
+    def uniform_goal_states(self, n: int) -> np.ndarray:
+        """n goal-space states of the current policy heading for goals uniform over the goal box
+        (``goals.replay_state_source = 'uniform'``); teacher steps."""
+        horizon = self.task.horizon
+        goals = self.task.sample_goal_box(n // horizon + 1, self.rng)
+        batch = collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
+                        budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
+        self.context.steps += batch.n_steps
+        return batch.achieved[batch.active][:n]
 
     def policy_update(self, batch: Batch) -> dict[str, float]:
         """Baseline, GAE and one TRPO step on a batch of complete episodes."""
@@ -116,6 +130,8 @@ class Experiment:
             updates.append(self.policy_update(batch))
         outcomes = self.label(goals, episodes)
         visited = batch.achieved[batch.active]
+        if cfg.goals.replay_state_source == "uniform" and cfg.goals.replay_on_policy:
+            visited = self.uniform_goal_states(cfg.goals.replay_on_policy)
         gen_logs = self.generator.update(outcomes, visited, self.rng)
         self.last_teacher = self.generator.snapshot()
         coverage = self.evaluate()

@@ -157,3 +157,41 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
         obs, *_ = gym_env.step(action)
     batch = policy.act(np.stack([obs["observation"]] * 4), np.stack([obs["desired_goal"]] * 4))
     assert batch.shape == (4, *gym_env.action_space.shape)
+
+
+def test_pretraining_states_in_episode_order_follow_one_episode_at_a_time():
+    from goalgan_core.experiment import Experiment
+
+    seen = {}
+    for order in ("time", "episode"):
+        cfg = build_config("point-maze", "goal-gan", seed=0, scale="smoke", profile="code",
+                           overrides={"goals.init_state_order": order})
+        exp = Experiment(cfg)
+        def record(visited, rng, order=order):
+            seen[order] = visited
+            return {}
+
+        exp.generator.initialize = record
+        exp.initialize()
+    n_starts = 1000 // exp.task.horizon + 2  # the episodes' start points come first
+    for order, visited in seen.items():
+        steps = np.linalg.norm(np.diff(visited[n_starts:n_starts + 200], axis=0), axis=1)
+        seen[order] = steps.max()
+    max_step = exp.cfg.env.v_max * 0.02 * np.sqrt(2)  # v_max per axis for one 0.02 s step
+    assert seen["episode"] <= max_step + 1e-9 < seen["time"]
+
+
+def test_fresh_test_goals_and_uniform_replay_states_are_drawn_as_asked():
+    from goalgan_core.experiment import Experiment
+
+    cfg = build_config("point-nd", "goal-gan", seed=0, scale="smoke", profile="code", dim=3,
+                       overrides={"eval.fresh_goals": "true", "eval.n_rollouts": "1", "goals.replay_on_policy": "300",
+                                  "goals.replay_state_source": "uniform"})
+    exp = Experiment(cfg)
+    exp.start()
+    first = exp.last_coverage.test_goals
+    row = exp.step()
+    second = exp.last_coverage.test_goals
+    assert first.shape == second.shape == (cfg.eval.n_goals, 3) and not np.allclose(first, second)
+    assert exp.task.is_feasible(second).all()
+    assert row["teacher_env_steps_iter"] >= 300  # the replay's states came from rollouts of their own

@@ -100,3 +100,34 @@ def test_every_method_of_the_registry_builds_a_generator_and_nothing_else_does()
 
     assert set(GENERATORS) == set(METHODS) == set(METHOD_LABELS) == set(METHOD_COLOURS) == set(METHOD_ORDER)
     assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order
+
+
+def test_gan_scale_maps_the_goal_box_to_half_or_all_of_the_tanh_range():
+    import numpy as np
+
+    from goalgan_core.config import GoalsConfig
+    from goalgan_core.goals.goal_gan import GoalGAN
+
+    corner = np.array([[4.0, -1.0]])  # box centre (1, 1), half-widths (3, 2): the corner (4, -1)
+    for scale, expected in (("2r", [0.5, -0.5]), ("r", [1.0, -1.0])):
+        gan = GoalGAN(2, np.array([1.0, 1.0]), np.array([3.0, 2.0]), GoalsConfig(gan_scale=scale))
+        np.testing.assert_allclose(gan._normalise(corner).numpy()[0], expected)
+
+
+def test_rmsprop_accumulators_started_at_one_take_tf1_sized_first_steps():
+    import torch
+
+    from goalgan_core.config import GoalsConfig
+    from goalgan_core.goals.goal_gan import GoalGAN
+
+    for init in (0.0, 1.0):
+        torch.manual_seed(0)
+        gan = GoalGAN(2, np.zeros(2), np.ones(2), GoalsConfig(rmsprop_init=init, lr=1e-3))
+        p = next(gan.discriminator.parameters())
+        before = p.detach().clone()
+        p.grad = torch.full_like(p, 0.5)
+        gan.d_opt.step()
+        step = (before - p.detach()).flatten()[0].item()
+        # square_avg = 0.9 init + 0.1 g^2; step = lr g / (sqrt(square_avg) + eps)
+        expected = 1e-3 * 0.5 / (np.sqrt(0.9 * init + 0.1 * 0.25) + 1e-10)
+        assert step == pytest.approx(expected, rel=1e-5)

@@ -7,7 +7,8 @@ With label y_g for each training goal and constants (a, b, c) (Mao et al.'s LSGA
 
 As in the authors' code, both D terms are one mean over a mixed batch (64 labelled goals + 64
 generated ones); a GAN iteration is one D step then one G step on the same noise; RMSProp 1e-3.
-Goals live in a normalised space x = (g - centre) / (2 r) where the tanh output of G lives.
+Goals live in a normalised space x = (g - centre) / (2 r) where the tanh output of G lives
+(``goals.gan_scale = 'r'``: (g - centre) / r, the authors' code before its commit 62e663a9).
 """
 
 from __future__ import annotations
@@ -53,13 +54,17 @@ class GoalGAN:
     def __init__(self, goal_dim: int, centre: np.ndarray, half_width: np.ndarray, cfg: GoalsConfig) -> None:
         self.cfg = cfg
         self.centre = torch.as_tensor(centre, dtype=torch.float32)
-        self.scale = torch.as_tensor(2 * np.asarray(half_width), dtype=torch.float32)
+        factor = 2.0 if cfg.gan_scale == "2r" else 1.0
+        self.scale = torch.as_tensor(factor * np.asarray(half_width), dtype=torch.float32)
         d_act = nn.LeakyReLU(cfg.discriminator_leaky_slope) if cfg.discriminator_leaky_slope > 0 else nn.ReLU()
         self.generator = _mlp([cfg.noise_dim, *cfg.generator_hidden, goal_dim], nn.ReLU(), nn.Tanh())
         self.discriminator = _mlp([goal_dim, *cfg.discriminator_hidden, 1], d_act, None)
         # TF1 RMSProp defaults of the authors' code: decay 0.9, tiny epsilon
         self.g_opt = torch.optim.RMSprop(self.generator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
         self.d_opt = torch.optim.RMSprop(self.discriminator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
+        if cfg.rmsprop_init:
+            for opt in (self.g_opt, self.d_opt):
+                _start_accumulators(opt, cfg.rmsprop_init)
 
     def generate(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """n goals G(z) mapped back to goal space (no noise, not clipped)."""
@@ -110,6 +115,14 @@ class GoalGAN:
         self.discriminator.load_state_dict(state["discriminator"])
         self.g_opt.load_state_dict(state["g_opt"])
         self.d_opt.load_state_dict(state["d_opt"])
+
+
+def _start_accumulators(opt: torch.optim.RMSprop, value: float) -> None:
+    """Start RMSProp's squared-gradient averages at ``value`` (TF1 starts them at 1, torch at 0);
+    torch keeps a parameter's state if it exists before the first step."""
+    for group in opt.param_groups:
+        for p in group["params"]:
+            opt.state[p] = {"step": torch.tensor(0.0), "square_avg": torch.full_like(p, value)}
 
 
 LABEL_RULES = ("goid", "all", "progress")
