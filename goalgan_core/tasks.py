@@ -120,10 +120,6 @@ def _gym_spec(name: str) -> TaskSpec:
                     seconds_per_iteration=30.0)
 
 
-def builtin_names() -> tuple[str, ...]:
-    return tuple(spec.name for spec in BUILTIN_TASKS)
-
-
 def check_env(env: EnvConfig) -> TaskSpec:
     """The checks of an ``EnvConfig`` that need its task's spec; returns the spec."""
     spec = task_spec(env.name)
