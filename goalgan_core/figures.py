@@ -290,8 +290,8 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     old_report, old_summary = figure_dir / "REPRODUCTION.md", figure_dir / "SUMMARY.md"
     if merge and old_report.exists():
         report = merge_reports(old_report.read_text(), report)
-    if merge and old_summary.exists():
-        summary = merge_summaries(old_summary.read_text(), summary if parts else "")
+    if merge and old_summary.exists():  # no finished run now: the old summary stands
+        summary = merge_summaries(old_summary.read_text(), summary) if parts else old_summary.read_text()
     atomic_write_bytes(old_report, report.encode())
     atomic_write_bytes(old_summary, summary.encode())
     log(f"wrote {figure_dir / 'REPRODUCTION.md'} and {figure_dir / 'SUMMARY.md'}")
