@@ -12,6 +12,8 @@ from goalgan_core.envs.ant import INIT_QPOS, AntTask, build_spec, quat_to_matrix
 from goalgan_core.envs.maps import U_MAZE
 from goalgan_core.envs.maze import parse_maze
 from goalgan_core.envs.registry import make_task
+from goalgan_core.profiles import build_config
+from goalgan_core.tasks import check_env
 from goalgan_core.errors import ConfigError
 from goalgan_core.results import RunStore
 
@@ -194,8 +196,8 @@ def test_ant_config_errors_are_one_line(tmp_path, capsys):
     assert not (tmp_path / "r").exists()
     with pytest.raises(ConfigError, match="obs_extras"):
         EnvConfig(name="free-ant", obs_extras="both")
-    with pytest.raises(ConfigError, match="maze_file"):
-        EnvConfig(name="free-ant", maze_file="x.txt")
+    with pytest.raises(ConfigError, match="maze_file"):  # what a task takes is the registry's
+        check_env(EnvConfig(name="free-ant", maze_file="x.txt"))
 
 
 def test_ant_maze_from_a_user_maze_file(tmp_path):
@@ -269,4 +271,6 @@ def test_contact_forces_are_observed_on_request_and_leave_the_physics_alone(rng)
     cfg = EnvConfig(name="ant-maze", contact_forces=True)
     assert make_task(cfg).obs_dim == 131
     with pytest.raises(ConfigError, match="contact_forces"):
-        EnvConfig(name="point-maze", contact_forces=True)
+        check_env(EnvConfig(name="point-maze", contact_forces=True))
+    with pytest.raises(ConfigError, match="contact_forces"):
+        build_config("point-maze", overrides={"env.contact_forces": "true"})
