@@ -10,6 +10,7 @@ reads; these are views of it. ``goalgan run --log csv,tensorboard`` writes
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import Any, Sequence
@@ -40,7 +41,6 @@ class CSVLogger:
 
     def _rewrite(self) -> None:
         from goalgan_core.results import atomic_write_bytes
-        import io
 
         self.columns = list(dict.fromkeys(key for row in self.rows for key in row))
         text = io.StringIO()

@@ -52,6 +52,7 @@ class ChunkedBatch:
         hidden = [m for m in policy.mean_net if not isinstance(m, nn.Linear)]
         if not all(isinstance(m, nn.Tanh) for m in hidden) or len(hidden) != len(self.linears) - 1:
             raise ValueError("the chunked Fisher-vector product needs a tanh MLP (Linear, Tanh, ..., Linear)")
+
         def old(i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
             with torch.no_grad():
                 mean, log_std = self._forward(i)
