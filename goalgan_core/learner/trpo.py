@@ -107,24 +107,14 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
 
     loss = surrogate()
     g = flat_grad(loss, params)
-
     fisher_vector_product = gaussian_fisher_product(policy, obs, cfg.cg_damping)
-
-    direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
-    shs = direction @ fisher_vector_product(direction)
-    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
-    x0 = parameters_to_vector(params).detach()
 
     def evaluate(x: torch.Tensor) -> tuple[float, float]:
         vector_to_parameters(x, params)
         with torch.no_grad():
             return float(surrogate()), float(mean_kl())
 
-    x, ok, n = backtracking_line_search(evaluate, x0, step, float(loss.detach()), cfg.max_kl,
-                                        cfg.backtrack_ratio, cfg.max_backtracks)
-    vector_to_parameters(x, params)
-    loss_after, kl_after = evaluate(x)
-    return TRPOStats(float(loss.detach()), loss_after, kl_after, ok, n)
+    return _trust_region_step(params, float(loss.detach()), g, fisher_vector_product, evaluate, cfg)
 
 
 def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: torch.Tensor,
@@ -132,16 +122,22 @@ def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: 
     """The same step as ``trpo_update`` with the batch's passes chunked and threaded."""
     batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads)
     loss, g = batch.loss_and_grad(params)
-    fisher_vector_product = batch.fisher_product(cfg.cg_damping)
-    direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
-    shs = direction @ fisher_vector_product(direction)
-    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
-    x0 = parameters_to_vector(params).detach()
 
     def evaluate(x: torch.Tensor) -> tuple[float, float]:
         vector_to_parameters(x, params)
         return batch.loss_and_kl()
 
+    return _trust_region_step(params, loss, g, batch.fisher_product(cfg.cg_damping), evaluate, cfg)
+
+
+def _trust_region_step(params: list[torch.Tensor], loss: float, g: torch.Tensor, fisher_vector_product,
+                       evaluate, cfg: TRPOConfig) -> TRPOStats:
+    """Steps 2-4 above: the CG direction, scaled so that 1/2 s^T F s = max_kl, then the line
+    search (``evaluate(x)`` sets the parameters to x and returns the surrogate loss and mean KL)."""
+    direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
+    shs = direction @ fisher_vector_product(direction)
+    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
+    x0 = parameters_to_vector(params).detach()
     x, ok, n = backtracking_line_search(evaluate, x0, step, loss, cfg.max_kl, cfg.backtrack_ratio,
                                         cfg.max_backtracks)
     vector_to_parameters(x, params)
