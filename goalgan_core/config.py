@@ -20,7 +20,7 @@ from goalgan_core.methods import METHOD_SPECS
 ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-maze")
 """The built-in tasks (``goalgan_core.tasks``; user tasks: register_task, module:factory, gym:ENV_ID)."""
 METHODS = tuple(spec.name for spec in METHOD_SPECS)
-"""Goal generators of the paper (``goalgan_core.methods``, which also builds them)."""
+"""Goal generators of the paper (``goalgan_core.methods``; ``goals.GENERATORS`` builds them)."""
 PROFILES = ("supplement", "code")
 SCALES = ("smoke", "quick", "paper")
 

@@ -69,9 +69,7 @@ class Experiment:
         """Roll out the initial policy towards uniform goals; initialise the generator on the
         goal-space states visited (every step, plus each episode's start)."""
         n = self.cfg.goals.init_states
-        goals = self.task.sample_goal_box(max(1, n // self.task.horizon + 1), self.rng)
-        batch = collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
-                        budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
+        batch = self._towards_uniform_goals(n)
         if self.cfg.goals.init_state_order == "episode":  # a slot's episodes, each whole, one after another
             visited = batch.achieved.transpose(1, 0, 2)[batch.active.T]
         else:
@@ -86,13 +84,16 @@ class Experiment:
         goals = self.task.sample_feasible(self.cfg.eval.n_goals, rng) if self.cfg.eval.fresh_goals else self.test_goals
         return evaluate_coverage(self.task, self.policy.numpy_actor(), rng, self.cfg.eval.n_rollouts, goals)
 
+    def _towards_uniform_goals(self, n: int) -> Batch:
+        """At least n steps of the current policy heading for goals uniform over the goal box."""
+        goals = self.task.sample_goal_box(max(1, n // self.task.horizon + 1), self.rng)
+        return collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
+                       budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
+
     def uniform_goal_states(self, n: int) -> np.ndarray:
         """n goal-space states of the current policy heading for goals uniform over the goal box
         (``goals.replay_state_source = 'uniform'``); teacher steps."""
-        horizon = self.task.horizon
-        goals = self.task.sample_goal_box(n // horizon + 1, self.rng)
-        batch = collect(self.task, self.policy.numpy_actor(), goals, GoalSchedule(len(goals), self.rng), self.rng,
-                        budget=n, unit="steps", n_slots=self.cfg.trpo.n_envs)
+        batch = self._towards_uniform_goals(n)
         self.context.steps += batch.n_steps
         return batch.achieved[batch.active][:n]
 
@@ -129,9 +130,10 @@ class Experiment:
             episodes.append(batch.episodes)
             updates.append(self.policy_update(batch))
         outcomes = self.label(goals, episodes)
-        visited = batch.achieved[batch.active]
         if cfg.goals.replay_state_source == "uniform" and cfg.goals.replay_on_policy:
             visited = self.uniform_goal_states(cfg.goals.replay_on_policy)
+        else:
+            visited = batch.achieved[batch.active]
         gen_logs = self.generator.update(outcomes, visited, self.rng)
         self.last_teacher = self.generator.snapshot()
         coverage = self.evaluate()

@@ -161,13 +161,14 @@ runs were; 100 is the least its learning curves (supp. Fig. 12) can span; ``--sc
 def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
     episodes = base.get("trpo.batch_unit", "episodes") == "episodes"
-    family = task_spec(env).family
+    spec = task_spec(env)
+    family = spec.family
     if family == "ant" and scale in ("quick", "smoke"):
         return ant_scale_values(scale, episodes, base)
     if scale == "paper":
         return {"run.outer_iterations": 100 if family == "point-nd" else 300}
-    if scale == "quick" and task_spec(env).paper_budget_at_quick:
-        return {"run.outer_iterations": task_spec(env).paper_budget_at_quick}
+    if scale == "quick" and spec.paper_budget_at_quick:
+        return {"run.outer_iterations": spec.paper_budget_at_quick}
     if scale == "quick":
         # Same batches as the profile (smaller ones leave too few goals attempted twice to label);
         # fewer outer iterations, GAN iterations and replay insertions.

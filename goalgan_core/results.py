@@ -128,7 +128,8 @@ class RunStore:
             if not resume:
                 raise ResultsError(f"{self.dir} already holds a run; pass --resume to continue it, "
                                    "or choose another --out directory")
-            stored = self.read_config()
+            manifest = self.read_manifest()
+            stored = self.read_config(manifest)
             if stored.env.name != cfg.env.name:
                 raise ResultsError(f"{self.dir} holds a run of env {stored.env.name!r}, not {cfg.env.name!r}; "
                                    "resume with the same task or use another --out")
@@ -136,7 +137,7 @@ class RunStore:
                 diff = _first_difference(stored.to_dict(), cfg.to_dict())
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
-            stored_object = self.read_manifest().get("task_object")
+            stored_object = manifest.get("task_object")
             if stored_object != task_object:
                 raise ResultsError(f"{self.dir} holds a run of the task {stored_object or cfg.env.name!r}, "
                                    f"not {task_object or cfg.env.name!r}; resume with the same task= or use another --out")
@@ -169,9 +170,10 @@ class RunStore:
             raise ResultsError(f"{path} has no 'config' entry; it was not written by goalgan")
         return manifest
 
-    def read_config(self) -> ExperimentConfig:
+    def read_config(self, manifest: dict[str, Any] | None = None) -> ExperimentConfig:
+        """The stored config (from ``manifest`` when the caller has read it already)."""
         try:
-            return ExperimentConfig.from_dict(self.read_manifest()["config"])
+            return ExperimentConfig.from_dict((manifest or self.read_manifest())["config"])
         except ConfigError as err:
             raise ResultsError(f"{self.dir / 'config.json'} holds an invalid config: {err}") from None
 
