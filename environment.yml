@@ -17,6 +17,7 @@ dependencies:
       - pandas>=2.0
       - pyarrow>=14
       - tqdm>=4.60
+      - threadpoolctl>=3.1
       - jupyterlab>=4
       - papermill>=2.5
       - ipykernel>=6

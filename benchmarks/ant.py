@@ -31,7 +31,7 @@ import platform
 import time
 from pathlib import Path
 
-import goalgan_core  # noqa: F401  (pins BLAS threads, registers envs)
+import goalgan_core  # noqa: F401  (registers the gymnasium ids)
 import gymnasium
 import mujoco
 import mujoco.rollout
@@ -41,7 +41,7 @@ import torch
 from goalgan_core.config import EnvConfig
 from goalgan_core.envs import make_task
 from goalgan_core.envs.ant import CTRL_LIMIT
-from goalgan_core.threads import THREADS_VAR, run_threads
+from goalgan_core.threads import THREADS_VAR, pin_blas, run_threads
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.rollouts import GoalSchedule, collect
 
@@ -167,6 +167,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps (a check that it runs)")
     args = parser.parse_args()
+    pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     torch.set_num_threads(1)
     n = 4000 if args.quick else 60000
     first = ours(n)  # measured again at the end: the two bracket the machine's drift

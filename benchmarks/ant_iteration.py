@@ -44,6 +44,12 @@ try:
     from goalgan_core.threads import run_threads
 except ImportError:  # an older checkout
     from goalgan_core.envs.ant import default_threads as run_threads
+try:
+    from goalgan_core.threads import pin_blas
+except ImportError:  # an older checkout pins BLAS when goalgan_core is imported
+
+    def pin_blas() -> None:
+        pass
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -160,6 +166,7 @@ def main() -> None:
     parser.add_argument("--env", default="ant-maze", choices=("ant-maze", "free-ant"))
     parser.add_argument("--quick", action="store_true", help="smoke budget (a check that it runs)")
     args = parser.parse_args()
+    pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     cfg = build_config(env=args.env, method="goal-gan", seed=0, scale="smoke" if args.quick else "paper",
                        profile="code")
     exp = experiment.Experiment(cfg)

@@ -24,11 +24,12 @@ import platform
 import time
 from pathlib import Path
 
-import goalgan_core  # noqa: F401  (pins BLAS threads, registers envs)
+import goalgan_core  # noqa: F401  (registers the gymnasium ids)
 import gymnasium
 import numpy as np
 import torch
 
+from goalgan_core.threads import pin_blas
 from goalgan_core.config import EnvConfig
 from goalgan_core.profiles import build_config
 from goalgan_core.envs import make_task
@@ -155,6 +156,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
     args = parser.parse_args()
+    pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     torch.set_num_threads(1)
     episodes, gym_steps = (4000, 5000) if args.quick else (8000, 20000)
     trpo_iters, trpo_steps = (2, 10000) if args.quick else (5, 20000)

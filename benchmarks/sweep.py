@@ -27,9 +27,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import goalgan_core  # noqa: F401
+import goalgan_core  # noqa: F401  (registers the gymnasium ids)
 import torch
 
+from goalgan_core.threads import pin_blas
 from goalgan_core.experiment import Experiment, run_experiment
 from goalgan_core.rollouts import GoalSchedule, collect
 from goalgan_core.profiles import build_config
@@ -65,6 +66,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
+    pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     torch.set_num_threads(1)
     overrides = {"run.outer_iterations": str(args.iterations)}
     cfg = build_config("point-maze", "goal-gan", 0, "paper", "code", overrides=overrides)

@@ -86,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "paper_figures/<scale>/ at the other scales)")
     conf = sub.add_parser("config", help="list the --set keys (--list), or print the resolved config of a run's arguments")
     conf.add_argument("--list", action="store_true", help="every --set key with its type, default and meaning")
+    conf.add_argument("--profiles", action="store_true", help="the profile tables as markdown (docs/profiles.md)")
     conf.add_argument("--env", default="point-maze", metavar="TASK")
     conf.add_argument("--method", default="goal-gan", choices=METHODS)
     conf.add_argument("--seed", type=int, default=0)
@@ -197,26 +198,16 @@ def _run(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from goalgan_core.figures import write_reports
     from goalgan_core.study import load_study, point_mass_figures, point_mass_specs, run_study
 
     specs = point_mass_specs(args.seeds, args.methods, args.dims)
     print(f"point-mass study: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.jobs} at a time")
     failures = run_study(specs, args.scale, args.profile, Path(args.results), args.jobs)
     metrics = load_study(specs, args.scale, args.profile, Path(args.results))
-    from goalgan_core.results import atomic_write_bytes
-    from goalgan_core.study import summary_markdown
-
     for path in point_mass_figures(metrics, args.scale, args.profile, Path(args.results), Path(args.figures)):
         print(f"wrote {path}")
-    if not metrics.empty:
-        summary = summary_markdown(metrics, args.scale, args.profile)
-        atomic_write_bytes(Path(args.figures) / "SUMMARY.md", summary.encode())
-        print(summary)
-    from goalgan_core.reproduction import reproduction_markdown
-
-    report = Path(args.figures) / "REPRODUCTION.md"
-    atomic_write_bytes(report, reproduction_markdown(Path(args.results), args.scale).encode())
-    print(f"wrote {report}")
+    write_reports(Path(args.results), args.scale, Path(args.figures))
     for failure in failures:
         print(f"goalgan: error: run failed: {failure}", file=sys.stderr)
     return 1 if failures else 0
@@ -270,9 +261,15 @@ def _config(args: argparse.Namespace) -> int:
     from goalgan_core.config import config_keys
     from goalgan_core.profiles import build_config
 
+    if args.profiles:
+        from goalgan_core.profiles import profile_tables_markdown
+
+        print(profile_tables_markdown(), end="")
+        return 0
     if args.list:
         for row in config_keys():
-            print(f"{row['key']:32s} {row['type']:22s} default {row['default']:14s} {row['doc']}")
+            rule = f" [{row['rule']}]" if row["rule"] else ""
+            print(f"{row['key']:32s} {row['type']:22s} default {row['default']:14s} {row['doc']}{rule}")
         return 0
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
                        dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))

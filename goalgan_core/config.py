@@ -1,7 +1,8 @@
 """Hyperparameters: frozen, validated dataclasses, one per component, composed into ExperimentConfig.
 
-Every field has a docstring and is checked on construction, so a wrong value fails at once with
-one line naming the key, the value and the allowed range. Profiles (``supplement``, ``code``) and
+Every field has a docstring and a rule in its metadata (``knob``), checked on construction, so a
+wrong value fails at once with one line naming the key, the value and the allowed range; values
+arrive as JSON or as ``--set`` text and pass through one converter (``coerce``). Profiles (``supplement``, ``code``) and
 scales (``smoke``, ``quick``, ``paper``) that fill these fields live in ``profiles.py``.
 """
 
@@ -12,7 +13,7 @@ import json
 import math
 import typing
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Callable, ClassVar, Optional
 
 from goalgan_core.errors import ConfigError
 from goalgan_core.methods import METHOD_SPECS
@@ -31,161 +32,191 @@ def _check(cond: bool, message: str) -> None:
 
 
 @dataclass(frozen=True)
-class EnvConfig:
+class Rule:
+    """What a field's value must satisfy, and the words that say so in its one-line error."""
+
+    holds: Callable[[Any], bool]
+    says: str
+
+
+def at_least(low: float) -> Rule:
+    return Rule(lambda v: v >= low, f"must be >= {low}")
+
+
+def above(low: float) -> Rule:
+    return Rule(lambda v: v > low, f"must be > {low}")
+
+
+def within(low: float, high: float, brackets: str = "[]") -> Rule:
+    """low..high; brackets '()' '(]' '[)' '[]' say which ends are open."""
+    def holds(v: Any) -> bool:
+        return (v > low if brackets[0] == "(" else v >= low) and (v < high if brackets[1] == ")" else v <= high)
+    return Rule(holds, f"must be in {brackets[0]}{low}, {high}{brackets[1]}")
+
+
+def one_of(*names: str) -> Rule:
+    listed = " or ".join(repr(n) for n in names) if len(names) == 2 else "one of " + ", ".join(names)
+    return Rule(lambda v: v in names, f"is unknown; use {listed}")
+
+
+WIDTHS = Rule(lambda v: len(v) >= 1 and all(h >= 1 for h in v), "must be one or more positive widths, e.g. 64,64")
+
+
+def knob(default: Any, rule: Optional[Rule] = None) -> Any:
+    """A config field with its default and the rule its value must satisfy (None always passes
+    an Optional field)."""
+    return field(default=default, metadata={"rule": rule} if rule is not None else {})
+
+
+class Section:
+    """Base of the config sections: checks every field against the rule in its metadata."""
+
+    SECTION: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            rule, value = f.metadata.get("rule"), getattr(self, f.name)
+            if rule is not None and value is not None and not rule.holds(value):
+                raise ConfigError(f"{self.SECTION}.{f.name}={value!r} {rule.says}")
+        self.check()
+
+    def check(self) -> None:
+        """Rules between fields (one-line ConfigError)."""
+
+
+@dataclass(frozen=True)
+class EnvConfig(Section):
     """The goal-reaching task."""
+
+    SECTION: ClassVar[str] = "env"
 
     name: str = "point-maze"
     """Task id: point-maze (U-maze), multi-path-maze, maze (with maze_file), point-nd, free-ant,
     ant-maze (the Ant in the U-maze, or in maze_file), a registered task (register_task), a plugin
     module:factory, or gym:ENV_ID (``goalgan_core.tasks``)."""
-    dim: int = 2
+    dim: int = knob(2, within(2, 10))
     """Dimension N of the point mass (point-nd only; mazes are 2-D)."""
     maze_file: Optional[str] = None
     """Path of a maze text file (envs 'maze' and 'ant-maze'): '#' wall, '.' free, 'S' start."""
-    horizon: int = 400
+    horizon: int = knob(400, at_least(1))
     """Training episode length T in steps (the episode also ends on success)."""
-    eval_horizon: int = 400
+    eval_horizon: int = knob(400, at_least(1))
     """Episode length used by the coverage evaluation."""
-    accel_max: float = 5.0
+    accel_max: float = knob(5.0, above(0))
     """Largest acceleration per dimension in m/s^2 (policy output in [-1, 1] is scaled by it)."""
-    v_max: float = 5.0
+    v_max: float = knob(5.0, above(0))
     """Speed limit per dimension in m/s."""
-    epsilon: Optional[float] = None
+    epsilon: Optional[float] = knob(None, above(0))
     """Success radius in goal space; None = the task's default (0.3 maze, 0.3*sqrt(N/2) N-dim)."""
-    dist_reward_weight: float = 0.0
+    dist_reward_weight: float = knob(0.0, at_least(0))
     """w of the dense shaping reward -w * ||f(s) - g|| added at every step (method uniform-l2;
     the code's extend_dist_rew). The success reward and termination are kept."""
-    obs_extras: str = "rllab"
+    obs_extras: str = knob("rllab", one_of("rllab", "supplement"))
     """Ant policy input: 'rllab' = observation + goal (Free Ant: + CoM x, y, the code's
     append_transformed_obs); 'supplement' = observation + goal + vector CoM->goal + distance (B.1)."""
     contact_forces: bool = False
     """Ant: also observe the bodies' external contact forces clipped to [-1, 1] (90 values), as the
     rllab observation does; costs a forward pass per episode and step (see benchmarks/ant.py)."""
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         # which names exist, and what each task takes, is the task registry's (tasks.check_env)
         _check(isinstance(self.name, str) and bool(self.name), f"env.name={self.name!r} must name a task")
-        _check(2 <= self.dim <= 10, f"env.dim={self.dim} is out of range; use 2..10")
-        _check(self.obs_extras in ("rllab", "supplement"),
-               f"env.obs_extras={self.obs_extras!r} is unknown; use 'rllab' or 'supplement'")
-        _check(self.horizon >= 1, f"env.horizon={self.horizon} must be >= 1")
-        _check(self.eval_horizon >= 1, f"env.eval_horizon={self.eval_horizon} must be >= 1")
-        _check(self.accel_max > 0, f"env.accel_max={self.accel_max} must be > 0")
-        _check(self.v_max > 0, f"env.v_max={self.v_max} must be > 0")
-        _check(self.epsilon is None or self.epsilon > 0, f"env.epsilon={self.epsilon} must be > 0")
-        _check(self.dist_reward_weight >= 0, f"env.dist_reward_weight={self.dist_reward_weight} must be >= 0")
 
 
 @dataclass(frozen=True)
-class PolicyConfig:
+class PolicyConfig(Section):
     """Gaussian MLP policy pi(a | s, g); the goal is appended to the observation."""
 
-    hidden_sizes: tuple[int, ...] = (32, 32)
+    SECTION: ClassVar[str] = "policy"
+
+    hidden_sizes: tuple[int, ...] = knob((32, 32), WIDTHS)
     """Hidden layer widths (tanh units)."""
-    init_std: float = 1.0
+    init_std: float = knob(1.0, above(0))
     """Initial standard deviation of the state-independent Gaussian."""
     learn_std: bool = True
     """Learn the log-std (False keeps it at init_std, as some of the authors' runs)."""
 
-    def __post_init__(self) -> None:
-        _check(len(self.hidden_sizes) >= 1 and all(h >= 1 for h in self.hidden_sizes),
-               f"policy.hidden_sizes={self.hidden_sizes} must be one or more positive widths")
-        _check(self.init_std > 0, f"policy.init_std={self.init_std} must be > 0")
-
 
 @dataclass(frozen=True)
-class TRPOConfig:
+class TRPOConfig(Section):
     """TRPO with GAE (rllab defaults where the paper is silent)."""
 
-    max_kl: float = 0.01
+    SECTION: ClassVar[str] = "trpo"
+
+    max_kl: float = knob(0.01, within(0, 1, "()"))
     """KL step size delta: mean KL(old || new) <= max_kl after each update."""
-    cg_iters: int = 10
+    cg_iters: int = knob(10, at_least(1))
     """Conjugate-gradient iterations for the natural-gradient direction."""
-    cg_damping: float = 1e-5
+    cg_damping: float = knob(1e-5, at_least(0))
     """Damping added to the Fisher-vector product (rllab reg_coeff)."""
-    backtrack_ratio: float = 0.8
+    backtrack_ratio: float = knob(0.8, within(0, 1, "()"))
     """Line-search shrink factor."""
-    max_backtracks: int = 15
+    max_backtracks: int = knob(15, at_least(1))
     """Line-search steps before the update is rolled back."""
-    gamma: float = 0.998
+    gamma: float = knob(0.998, within(0, 1, "(]"))
     """Discount factor."""
-    gae_lambda: float = 0.995
+    gae_lambda: float = knob(0.995, within(0, 1))
     """GAE lambda."""
-    batch_size: int = 100
+    batch_size: int = knob(100, at_least(2))
     """Size of one TRPO batch, complete episodes only, in units of batch_unit."""
-    batch_unit: str = "episodes"
+    batch_unit: str = knob("episodes", one_of("episodes", "steps"))
     """'episodes' (supplement: 100 episodes) or 'steps' (code: 20 000 steps)."""
-    inner_iterations: int = 5
+    inner_iterations: int = knob(5, at_least(1))
     """TRPO iterations per outer iteration ('update_policy')."""
-    n_envs: int = 128
+    n_envs: int = knob(128, at_least(1))
     """Episodes stepped side by side in the batched collector (speed only, not results-relevant
     beyond the random stream)."""
-    overshoot: str = "slots"
+    overshoot: str = knob("slots", one_of("slots", "episode"))
     """How a 'steps' batch ends. 'slots': episodes start while fewer than batch_size steps were
     taken (up to one partial episode per slot over the budget); 'episode': they start only while
     the steps taken plus the running episodes' remaining horizons are below it (less than one
     episode over, as rllab's sampler; ``rollouts.collect``)."""
-    chunk_rows: int = 0
+    chunk_rows: int = knob(0, at_least(0))
     """0: TRPO's passes over a batch run on the whole batch at once; N > 0: in chunks of N rows
     on the run's threads with the hand-written Fisher-vector product (``learner.chunked``; same
     mathematics, float32 sums in another order; results do not depend on the thread count)."""
 
-    def __post_init__(self) -> None:
-        _check(0 < self.max_kl < 1, f"trpo.max_kl={self.max_kl} must be in (0, 1)")
-        _check(self.cg_iters >= 1, f"trpo.cg_iters={self.cg_iters} must be >= 1")
-        _check(self.cg_damping >= 0, f"trpo.cg_damping={self.cg_damping} must be >= 0")
-        _check(0 < self.backtrack_ratio < 1, f"trpo.backtrack_ratio={self.backtrack_ratio} must be in (0, 1)")
-        _check(self.max_backtracks >= 1, f"trpo.max_backtracks={self.max_backtracks} must be >= 1")
-        _check(0 < self.gamma <= 1, f"trpo.gamma={self.gamma} must be in (0, 1]")
-        _check(0 <= self.gae_lambda <= 1, f"trpo.gae_lambda={self.gae_lambda} must be in [0, 1]")
-        _check(self.batch_unit in ("episodes", "steps"),
-               f"trpo.batch_unit={self.batch_unit!r} is unknown; use 'episodes' or 'steps'")
-        _check(self.batch_size >= 2, f"trpo.batch_size={self.batch_size} must be >= 2")
-        _check(self.inner_iterations >= 1, f"trpo.inner_iterations={self.inner_iterations} must be >= 1")
-        _check(self.n_envs >= 1, f"trpo.n_envs={self.n_envs} must be >= 1")
-        _check(self.overshoot in ("slots", "episode"),
-               f"trpo.overshoot={self.overshoot!r} is unknown; use 'slots' or 'episode'")
-        _check(self.chunk_rows >= 0, f"trpo.chunk_rows={self.chunk_rows} must be >= 0 (0: whole batch)")
-
 
 @dataclass(frozen=True)
-class GoalsConfig:
+class GoalsConfig(Section):
     """Goal generation: Goal GAN (paper §4, supplement A), labels, replay; shared by all generators."""
 
-    n_new_goals: int = 200
+    SECTION: ClassVar[str] = "goals"
+
+    n_new_goals: int = knob(200, at_least(1))
     """Goals drawn from the generator per outer iteration (2/3 of the list)."""
-    n_old_goals: int = 100
+    n_old_goals: int = knob(100, at_least(0))
     """Goals drawn from the replay buffer per outer iteration (1/3 of the list)."""
-    r_min: float = 0.1
+    r_min: float = knob(0.1, within(0, 1))
     """GOID lower bound on the estimated success probability."""
-    r_max: float = 0.9
+    r_max: float = knob(0.9, within(0, 1))
     """GOID upper bound."""
-    min_attempts: int = 2
+    min_attempts: int = knob(2, at_least(1))
     """A goal is labelled only if it was attempted at least this often."""
-    label_source: str = "trpo"
+    label_source: str = knob("trpo", one_of("trpo", "rollouts"))
     """'trpo': labels from the policy-update rollouts (supplement C, "ours");
     'rollouts': from label_rollouts new rollouts of the updated policy ("true label")."""
-    label_rollouts: int = 3
+    label_rollouts: int = knob(3, at_least(1))
     """Rollouts per goal when label_source='rollouts'."""
-    noise_dim: int = 4
+    noise_dim: int = knob(4, at_least(1))
     """Dimension of the generator's standard-normal input z."""
-    generator_hidden: tuple[int, ...] = (128, 128)
+    generator_hidden: tuple[int, ...] = knob((128, 128), WIDTHS)
     """Generator hidden widths (ReLU), tanh output."""
-    discriminator_hidden: tuple[int, ...] = (256, 256)
+    discriminator_hidden: tuple[int, ...] = knob((256, 256), WIDTHS)
     """Discriminator hidden widths, linear scalar output."""
-    discriminator_leaky_slope: float = 0.0
+    discriminator_leaky_slope: float = knob(0.0, within(0, 1, "[)"))
     """Negative slope of the discriminator's leaky ReLU (0 = ReLU; the code uses 0.1)."""
-    lr: float = 1e-3
+    lr: float = knob(1e-3, above(0))
     """RMSProp learning rate for both networks."""
-    gan_batch_size: int = 64
+    gan_batch_size: int = knob(64, at_least(1))
     """Labelled goals (and as many generated goals) per discriminator step."""
-    gan_iterations: int = 200
+    gan_iterations: int = knob(200, at_least(0))
     """GAN iterations (1 D step + 1 G step) per outer iteration."""
-    pretrain_iterations: int = 200
+    pretrain_iterations: int = knob(200, at_least(0))
     """GAN iterations on the states visited by the initial policy (all labels 1)."""
-    init_states: int = 10000
+    init_states: int = knob(10000, at_least(1))
     """Goal-space states of the initial policy collected for the GAN initialisation."""
-    goal_noise: float = 1.0
+    goal_noise: float = knob(1.0, at_least(0))
     """Std of the Gaussian noise added to each generated goal (supplement: unit variance)."""
     lsgan_a: float = -1.0
     """LSGAN target of D for generated and non-GOID goals."""
@@ -193,88 +224,54 @@ class GoalsConfig:
     """LSGAN target of D for GOID goals."""
     lsgan_c: float = 0.0
     """LSGAN target the generator pushes D(G(z)) to (paper 0, code 1)."""
-    replay_radius: Optional[float] = None
+    replay_radius: Optional[float] = knob(None, above(0))
     """Novelty radius delta of the replay buffer; None = the task's success epsilon."""
-    replay_on_policy: int = 0
+    replay_on_policy: int = knob(0, at_least(0))
     """Goal-space states visited by the current policy added to the replay each iteration
     (code: 10 000 in mazes; 0 = off)."""
-    progress_threshold: float = 0.1
+    progress_threshold: float = knob(0.1, within(0, 1, "(]"))
     """goal-gan-progress: label 1 when |R̄_after - R̄_before| >= this (supplement C, eps_LP)."""
-    progress_rollouts: int = 3
+    progress_rollouts: int = knob(3, at_least(1))
     """goal-gan-progress: new rollouts per goal for each of the two success estimates."""
-    gan_scale: str = "2r"
+    gan_scale: str = knob("2r", one_of("2r", "r"))
     """How goals are normalised for the GAN: x = (g - centre) / (2 r) ('2r', the authors' code
     since its commit 62e663a9, "allow state_bounds") or (g - centre) / r ('r', before it), with r
     the goal box's half-width (docs/fidelity.md)."""
-    rmsprop_init: float = 0.0
+    rmsprop_init: float = knob(0.0, at_least(0))
     """Initial value of RMSProp's squared-gradient accumulator for both GAN networks: 0 as in
     torch, 1 as in TF1's RMSPropOptimizer, which the authors' code used (their first GAN steps
     were far smaller)."""
-    init_state_order: str = "time"
+    init_state_order: str = knob("time", one_of("time", "episode"))
     """Order in which the GAN pretraining sees the initial policy's visited states: 'time' (all
     parallel episodes step by step) or 'episode' (each episode's steps in a row, as the authors'
     generate_initial_goals ran episodes one after another)."""
-    replay_state_source: str = "trpo"
+    replay_state_source: str = knob("trpo", one_of("trpo", "uniform"))
     """Where the replay_on_policy states come from: 'trpo' (the last TRPO batch, whose goals are
     the curriculum's) or 'uniform' (new rollouts towards goals uniform over the goal box, as the
     authors' generate_initial_goals; teacher steps)."""
 
-    def __post_init__(self) -> None:
-        _check(self.n_new_goals >= 1, f"goals.n_new_goals={self.n_new_goals} must be >= 1")
-        _check(self.n_old_goals >= 0, f"goals.n_old_goals={self.n_old_goals} must be >= 0")
-        _check(0 <= self.r_min < self.r_max <= 1,
+    def check(self) -> None:
+        _check(self.r_min < self.r_max,
                f"goals.r_min={self.r_min}, goals.r_max={self.r_max}: need 0 <= r_min < r_max <= 1")
-        _check(self.min_attempts >= 1, f"goals.min_attempts={self.min_attempts} must be >= 1")
-        _check(self.label_source in ("trpo", "rollouts"),
-               f"goals.label_source={self.label_source!r} is unknown; use 'trpo' or 'rollouts'")
-        _check(self.label_rollouts >= 1, f"goals.label_rollouts={self.label_rollouts} must be >= 1")
-        _check(self.noise_dim >= 1, f"goals.noise_dim={self.noise_dim} must be >= 1")
-        for name in ("generator_hidden", "discriminator_hidden"):
-            sizes = getattr(self, name)
-            _check(len(sizes) >= 1 and all(h >= 1 for h in sizes),
-                   f"goals.{name}={sizes} must be one or more positive widths")
-        _check(0 <= self.discriminator_leaky_slope < 1,
-               f"goals.discriminator_leaky_slope={self.discriminator_leaky_slope} must be in [0, 1)")
-        _check(self.lr > 0, f"goals.lr={self.lr} must be > 0")
-        _check(self.gan_batch_size >= 1, f"goals.gan_batch_size={self.gan_batch_size} must be >= 1")
-        _check(self.gan_iterations >= 0, f"goals.gan_iterations={self.gan_iterations} must be >= 0")
-        _check(self.pretrain_iterations >= 0, f"goals.pretrain_iterations={self.pretrain_iterations} must be >= 0")
-        _check(self.init_states >= 1, f"goals.init_states={self.init_states} must be >= 1")
-        _check(self.goal_noise >= 0, f"goals.goal_noise={self.goal_noise} must be >= 0")
         _check(self.lsgan_a != self.lsgan_b, "goals.lsgan_a and goals.lsgan_b must differ")
-        _check(self.replay_radius is None or self.replay_radius > 0,
-               f"goals.replay_radius={self.replay_radius} must be > 0")
-        _check(self.replay_on_policy >= 0, f"goals.replay_on_policy={self.replay_on_policy} must be >= 0")
-        _check(0 < self.progress_threshold <= 1, f"goals.progress_threshold={self.progress_threshold} must be in (0, 1]")
-        _check(self.progress_rollouts >= 1, f"goals.progress_rollouts={self.progress_rollouts} must be >= 1")
-        _check(self.gan_scale in ("2r", "r"), f"goals.gan_scale={self.gan_scale!r} is unknown; use '2r' or 'r'")
-        _check(self.rmsprop_init >= 0, f"goals.rmsprop_init={self.rmsprop_init} must be >= 0")
-        _check(self.init_state_order in ("time", "episode"),
-               f"goals.init_state_order={self.init_state_order!r} is unknown; use 'time' or 'episode'")
-        _check(self.replay_state_source in ("trpo", "uniform"),
-               f"goals.replay_state_source={self.replay_state_source!r} is unknown; use 'trpo' or 'uniform'")
 
 
 @dataclass(frozen=True)
-class OracleConfig:
+class OracleConfig(Section):
     """Rejection-sampling oracle (docs/methods.md): label uniform feasible goals with new rollouts, keep
     the GOID ones. Its labelling rollouts are counted as teacher steps, not training steps."""
 
-    candidates: int = 300
+    SECTION: ClassVar[str] = "oracle"
+
+    candidates: int = knob(300, at_least(1))
     """Uniform feasible goals labelled per round (Free Ant code: 300; Ant Maze: 10 per free cell)."""
-    keep: int = 50
+    keep: int = knob(50, at_least(1))
     """GOID goals wanted per outer iteration (Free Ant code: 50; Ant Maze: 40)."""
-    rollouts: int = 3
+    rollouts: int = knob(3, at_least(1))
     """New rollouts per candidate goal."""
-    max_rounds: int = 20
+    max_rounds: int = knob(20, at_least(1))
     """Rounds before giving up with fewer goals (the code loops forever; when none is GOID the
     last round's candidates are used, and the shortfall is logged)."""
-
-    def __post_init__(self) -> None:
-        _check(self.candidates >= 1, f"oracle.candidates={self.candidates} must be >= 1")
-        _check(self.keep >= 1, f"oracle.keep={self.keep} must be >= 1")
-        _check(self.rollouts >= 1, f"oracle.rollouts={self.rollouts} must be >= 1")
-        _check(self.max_rounds >= 1, f"oracle.max_rounds={self.max_rounds} must be >= 1")
 
 
 COMPETENCES = ("distance_ratio", "success")
@@ -283,129 +280,102 @@ MODE_DRAWS = ("per_goal", "fixed_counts")
 
 
 @dataclass(frozen=True)
-class SaggRiacConfig:
+class SaggRiacConfig(Section):
     """SAGG-RIAC (Baranes & Oudeyer 2013; docs/methods.md). Defaults: the supplement column of §2.7 and the [A] choices."""
 
-    n_goals: int = 300
+    SECTION: ClassVar[str] = "sagg"
+
+    n_goals: int = knob(300, at_least(1))
     """Goals self-generated per outer iteration (N_new; code 300, N-dim 200)."""
-    zeta: int = 100
+    zeta: int = knob(100, at_least(2))
     """Window of competences over which a region's interest is computed."""
-    gmax: int = 100
+    gmax: int = knob(100, at_least(1))
     """A region holding more entries than this is split (supplement 100; launchers 250/500)."""
     p_modes: tuple[float, ...] = (0.7, 0.2, 0.1)
     """Probabilities of mode 1 (interesting region), 2 (uniform), 3 (revisit worst goal)."""
-    mode_draw: str = "per_goal"
+    mode_draw: str = knob("per_goal", one_of(*MODE_DRAWS))
     """'per_goal': each goal draws its mode (paper); 'fixed_counts': floor(N p_i) goals per mode (code)."""
-    mode3_sigma: float = 0.31622776601683794
+    mode3_sigma: float = knob(0.31622776601683794, at_least(0))
     """Std of mode 3's Gaussian noise in goal units: sqrt(0.1) (supplement: variance 0.1); code 0.1."""
-    competence: str = "distance_ratio"
+    competence: str = knob("distance_ratio", one_of(*COMPETENCES))
     """'distance_ratio': -||y_g - y_f|| / ||y_start - y_g|| clipped to [-1, 0], 0 on success;
     'success': the episode's 0/1 success (every shipped launcher)."""
-    interest: str = "window"
+    interest: str = knob("window", one_of(*INTERESTS))
     """'window': 0.5 |mean(older) - mean(newer)| over the last min(n, zeta) entries;
     'rllab_compat': the authors' slicing, divided by n (docs/methods.md)."""
-    split_candidates: int = 50
+    split_candidates: int = knob(50, at_least(1))
     """Random (dimension, cut) candidates scored per split."""
     split_when_score_zero: bool = True
     """Split a full region even when every candidate scores 0 (the code; needed for Fig. 14's counts)."""
     insert_reached: bool = True
     """Also insert each episode's reached point y_f with top competence (supplement F.2)."""
 
-    def __post_init__(self) -> None:
-        _check(self.n_goals >= 1, f"sagg.n_goals={self.n_goals} must be >= 1")
-        _check(self.zeta >= 2, f"sagg.zeta={self.zeta} must be >= 2")
-        _check(self.gmax >= 1, f"sagg.gmax={self.gmax} must be >= 1")
+    def check(self) -> None:
         _check(len(self.p_modes) == 3 and all(p >= 0 for p in self.p_modes)
                and math.isclose(sum(self.p_modes), 1.0, abs_tol=1e-6),
                f"sagg.p_modes={self.p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
-        _check(self.mode_draw in MODE_DRAWS,
-               f"sagg.mode_draw={self.mode_draw!r} is unknown; choose one of {', '.join(MODE_DRAWS)}")
-        _check(self.mode3_sigma >= 0, f"sagg.mode3_sigma={self.mode3_sigma} must be >= 0")
-        _check(self.competence in COMPETENCES,
-               f"sagg.competence={self.competence!r} is unknown; choose one of {', '.join(COMPETENCES)}")
-        _check(self.interest in INTERESTS,
-               f"sagg.interest={self.interest!r} is unknown; choose one of {', '.join(INTERESTS)}")
-        _check(self.split_candidates >= 1, f"sagg.split_candidates={self.split_candidates} must be >= 1")
 
 
 @dataclass(frozen=True)
-class SelfPlayConfig:
+class SelfPlayConfig(Section):
     """Asymmetric self-play adapted to goal reaching (docs/methods.md, the code's repeat variant)."""
 
-    n_goals: int = 200
-    """Alice final points drawn (with replacement) as Bob's goals per outer iteration."""
-    horizon_factor: int = 2
-    """Alice's horizon is this times the task horizon (the budget is shared with Bob)."""
-    stop_threshold: float = 0.99
-    """Alice stops when tanh(a_stop) exceeds this."""
-    reward_scale: float = 1.0
-    """gamma in R_A = gamma * max(0, t_B - t_A)."""
-    min_bob_horizon: int = 5
-    """Bob's budget towards Alice's point is max(this, Alice's horizon - t_A)."""
-    alice_iterations: int = 1
-    """TRPO iterations of Alice per outer iteration (each on one TRPO batch)."""
-    alice_hidden: tuple[int, ...] = (64, 64)
-    """Alice's Gaussian MLP hidden widths."""
-    alice_init_std: float = 1.0
-    """Alice's initial action std (learned)."""
+    SECTION: ClassVar[str] = "selfplay"
 
-    def __post_init__(self) -> None:
-        _check(self.n_goals >= 1, f"selfplay.n_goals={self.n_goals} must be >= 1")
-        _check(self.horizon_factor >= 1, f"selfplay.horizon_factor={self.horizon_factor} must be >= 1")
-        _check(0 < self.stop_threshold < 1, f"selfplay.stop_threshold={self.stop_threshold} must be in (0, 1)")
-        _check(self.reward_scale > 0, f"selfplay.reward_scale={self.reward_scale} must be > 0")
-        _check(self.min_bob_horizon >= 1, f"selfplay.min_bob_horizon={self.min_bob_horizon} must be >= 1")
-        _check(self.alice_iterations >= 1, f"selfplay.alice_iterations={self.alice_iterations} must be >= 1")
-        _check(len(self.alice_hidden) >= 1 and all(h >= 1 for h in self.alice_hidden),
-               f"selfplay.alice_hidden={self.alice_hidden} must be one or more positive widths")
-        _check(self.alice_init_std > 0, f"selfplay.alice_init_std={self.alice_init_std} must be > 0")
+    n_goals: int = knob(200, at_least(1))
+    """Alice final points drawn (with replacement) as Bob's goals per outer iteration."""
+    horizon_factor: int = knob(2, at_least(1))
+    """Alice's horizon is this times the task horizon (the budget is shared with Bob)."""
+    stop_threshold: float = knob(0.99, within(0, 1, "()"))
+    """Alice stops when tanh(a_stop) exceeds this."""
+    reward_scale: float = knob(1.0, above(0))
+    """gamma in R_A = gamma * max(0, t_B - t_A)."""
+    min_bob_horizon: int = knob(5, at_least(1))
+    """Bob's budget towards Alice's point is max(this, Alice's horizon - t_A)."""
+    alice_iterations: int = knob(1, at_least(1))
+    """TRPO iterations of Alice per outer iteration (each on one TRPO batch)."""
+    alice_hidden: tuple[int, ...] = knob((64, 64), WIDTHS)
+    """Alice's Gaussian MLP hidden widths."""
+    alice_init_std: float = knob(1.0, above(0))
+    """Alice's initial action std (learned)."""
 
 
 @dataclass(frozen=True)
-class EvalConfig:
+class EvalConfig(Section):
     """Coverage evaluation (supplement B.2; authors' maze_evaluate.py)."""
 
-    cell_resolution: int = 4
+    SECTION: ClassVar[str] = "eval"
+
+    cell_resolution: int = knob(4, at_least(1))
     """Mazes: test goals at the centres of a k x k grid inside each free cell."""
-    n_goals: int = 100
+    n_goals: int = knob(100, at_least(1))
     """N-dim point mass: number of fixed test goals drawn uniformly from the feasible region.
     Free Ant: a k x k grid over the goal box with k = floor(sqrt(n_goals)) (100: supplement B.2's 10 x 10)."""
-    n_rollouts: int = 3
+    n_rollouts: int = knob(3, at_least(1))
     """Rollouts per test goal (stochastic policy)."""
     fresh_goals: bool = False
     """Draw n_goals new feasible goals at every evaluation (the authors' N-dim estimator, with
     n_rollouts = 1) instead of one fixed set of test goals."""
 
-    def __post_init__(self) -> None:
-        _check(self.cell_resolution >= 1, f"eval.cell_resolution={self.cell_resolution} must be >= 1")
-        _check(self.n_goals >= 1, f"eval.n_goals={self.n_goals} must be >= 1")
-        _check(self.n_rollouts >= 1, f"eval.n_rollouts={self.n_rollouts} must be >= 1")
-
 
 @dataclass(frozen=True)
-class RunConfig:
+class RunConfig(Section):
     """The outer loop and its bookkeeping."""
 
-    method: str = "goal-gan"
-    """Goal generator, one of METHODS (docs/methods.md)."""
-    seed: int = 0
-    """Seed of every random stream of the run."""
-    outer_iterations: int = 300
-    """Outer iterations (the x-axis of every learning curve)."""
-    checkpoint_every: int = 10
-    """Keep a policy checkpoint every this many outer iterations (and at the last one)."""
-    profile: str = "supplement"
-    """Hyperparameter profile the config was built from (informational)."""
-    scale: str = "paper"
-    """Budget scale the config was built from (informational)."""
+    SECTION: ClassVar[str] = "run"
 
-    def __post_init__(self) -> None:
-        _check(self.method in METHODS, f"run.method={self.method!r} is unknown; choose one of {', '.join(METHODS)}")
-        _check(0 <= self.seed < 2**63, f"run.seed={self.seed} must be a non-negative integer")
-        _check(self.outer_iterations >= 1, f"run.outer_iterations={self.outer_iterations} must be >= 1")
-        _check(self.checkpoint_every >= 1, f"run.checkpoint_every={self.checkpoint_every} must be >= 1")
-        _check(self.profile in PROFILES, f"run.profile={self.profile!r} is unknown; choose one of {', '.join(PROFILES)}")
-        _check(self.scale in SCALES, f"run.scale={self.scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    method: str = knob("goal-gan", one_of(*METHODS))
+    """Goal generator, one of METHODS (docs/methods.md)."""
+    seed: int = knob(0, Rule(lambda v: 0 <= v < 2**63, "must be a non-negative integer"))
+    """Seed of every random stream of the run."""
+    outer_iterations: int = knob(300, at_least(1))
+    """Outer iterations (the x-axis of every learning curve)."""
+    checkpoint_every: int = knob(10, at_least(1))
+    """Keep a policy checkpoint every this many outer iterations (and at the last one)."""
+    profile: str = knob("supplement", one_of(*PROFILES))
+    """Hyperparameter profile the config was built from (informational)."""
+    scale: str = knob("paper", one_of(*SCALES))
+    """Budget scale the config was built from (informational)."""
 
 
 @dataclass(frozen=True)
@@ -434,7 +404,8 @@ class ExperimentConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
-        """Rebuild (and re-validate) a config from ``to_dict`` output."""
+        """Build (and validate) a config from ``to_dict`` output, or from values as ``--set``
+        text (``coerce``)."""
         sections = {}
         for f in dataclasses.fields(cls):
             section_cls = _section_class(f.name)
@@ -446,7 +417,7 @@ class ExperimentConfig:
             if unknown:
                 raise ConfigError(f"unknown key {f.name}.{sorted(unknown)[0]}; known keys: {', '.join(sorted(known))}")
             hints = typing.get_type_hints(section_cls)
-            values = {k: _from_json(v, hints[k], f"{f.name}.{k}") for k, v in raw.items()}
+            values = {k: coerce(v, hints[k], f"{f.name}.{k}") for k, v in raw.items()}
             sections[f.name] = section_cls(**values)
         return cls(**sections)
 
@@ -458,70 +429,52 @@ def _section_class(name: str) -> type:
     return typing.get_type_hints(ExperimentConfig)[name]
 
 
-def _from_json(value: Any, tp: Any, key: str) -> Any:
-    """Convert a JSON value (lists for tuples) to the field type, with a clear error."""
-    origin = typing.get_origin(tp)
-    args = typing.get_args(tp)
+def coerce(value: Any, tp: Any, key: str) -> Any:
+    """The one converter to a field's type, from JSON values (lists for tuples) and from
+    ``--set`` text alike, with a one-line error naming the key."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    text = isinstance(value, str)
     if origin is typing.Union:  # Optional[X]
-        if value is None:
+        if value is None or (text and value.strip().lower() in ("none", "null", "")):
             return None
-        return _from_json(value, [a for a in args if a is not type(None)][0], key)
+        return coerce(value, [a for a in args if a is not type(None)][0], key)
     if origin is tuple:
+        if text:
+            value = [p.strip() for p in value.replace("(", "").replace(")", "").split(",") if p.strip()]
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{key}={value!r} must be a list of integers, e.g. {key}=64,64")
-        return tuple(_from_json(v, args[0], key) for v in value)
+        return tuple(coerce(v, args[0], key) for v in value)
+    if tp is str:
+        if not text:
+            raise ConfigError(f"{key}={value!r} must be a string")
+        return value
     if tp is bool:
+        if text and value.strip().lower() in ("true", "1", "yes", "false", "0", "no"):
+            return value.strip().lower() in ("true", "1", "yes")
         if not isinstance(value, bool):
             raise ConfigError(f"{key}={value!r} must be true or false")
         return value
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
+        if text:
+            try:
                 return int(value)
+            except ValueError:
+                raise ConfigError(f"{key}={value!r} must be an integer") from None
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key}={value!r} must be an integer")
         return value
     if tp is float:
+        if text:
+            try:
+                value = float(value)
+            except ValueError:
+                raise ConfigError(f"{key}={value!r} must be a number") from None
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ConfigError(f"{key}={value!r} must be a finite number")
         return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}={value!r} must be a string")
-        return value
     raise ConfigError(f"{key}: unsupported type {tp}")  # pragma: no cover - programming error
-
-
-def parse_value(text: str, tp: Any, key: str) -> Any:
-    """Parse a ``--set section.key=value`` string into the field's type."""
-    origin = typing.get_origin(tp)
-    args = typing.get_args(tp)
-    if origin is typing.Union:
-        if text.lower() in ("none", "null", ""):
-            return None
-        return parse_value(text, [a for a in args if a is not type(None)][0], key)
-    if origin is tuple:
-        parts = [p for p in text.replace("(", "").replace(")", "").split(",") if p.strip()]
-        return tuple(parse_value(p.strip(), args[0], key) for p in parts)
-    if tp is bool:
-        if text.lower() in ("true", "1", "yes"):
-            return True
-        if text.lower() in ("false", "0", "no"):
-            return False
-        raise ConfigError(f"{key}={text!r} must be true or false")
-    if tp is int:
-        try:
-            return int(text)
-        except ValueError:
-            raise ConfigError(f"{key}={text!r} must be an integer") from None
-    if tp is float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise ConfigError(f"{key}={text!r} must be a number") from None
-        if not math.isfinite(value):
-            raise ConfigError(f"{key}={text!r} must be a finite number")
-        return value
-    return text
 
 
 def resolve_key(key: str) -> tuple[str, str, Any]:
@@ -556,7 +509,7 @@ def field_docs(cls: type) -> dict[str, str]:
 
 
 def config_keys() -> list[dict[str, str]]:
-    """Every ``--set`` key: section.key, type, default (before profiles and scales) and its doc."""
+    """Every ``--set`` key: section.key, type, default (before profiles and scales), rule and doc."""
     rows = []
     for section in dataclasses.fields(ExperimentConfig):
         cls = _section_class(section.name)
@@ -565,6 +518,8 @@ def config_keys() -> list[dict[str, str]]:
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             tp = hints[f.name]
             name = getattr(tp, "__name__", None) if typing.get_origin(tp) is None else None
+            rule = f.metadata.get("rule")
             rows.append({"key": f"{section.name}.{f.name}", "type": name or str(tp).replace("typing.", ""),
-                         "default": repr(default), "doc": docs.get(f.name, "")})
+                         "default": repr(default), "rule": rule.says if rule is not None else "",
+                         "doc": docs.get(f.name, "")})
     return rows

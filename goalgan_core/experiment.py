@@ -37,6 +37,7 @@ from goalgan_core.learner.update import policy_update
 from goalgan_core.results import RunStore
 from goalgan_core.rollouts import Batch, Episodes, GoalSchedule, collect, pool_episodes, success_counts
 from goalgan_core.seeding import derived_rng, seed_everything
+from goalgan_core.threads import one_blas_thread
 
 EVAL_STREAM = 1
 """Sub-stream id of the evaluation random generator (see seeding.derived_rng)."""
@@ -206,7 +207,16 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     ``on_iteration(row)`` and optionally ``on_start(rows)`` and ``close()`` (``goalgan_core.logging``:
     CSV, TensorBoard). ``task``: a ``GoalTask`` object to train on instead of the one ``cfg.env``
     names (its name and class are stored, and a resume must pass the same). Returns the metrics.
+    numpy's BLAS runs at one thread meanwhile (``threads.one_blas_thread``).
     """
+    with one_blas_thread():
+        return _run(cfg, out_dir, resume, progress, until_iteration, deadline, on_iteration, callbacks, task)
+
+
+def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progress: bool,
+         until_iteration: int | None, deadline: float | None,
+         on_iteration: Callable[[dict[str, Any]], None] | None, callbacks: Sequence[Any],
+         task: GoalTask | None) -> pd.DataFrame:
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
     if store is not None:

@@ -275,23 +275,32 @@ def _kernel_stderr(log):
 
 def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, merge: bool = False) -> None:
     """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
-    of every finished run at this scale, per profile). ``merge`` (``--only``): rows whose runs
-    are not in the results tree are kept from the existing files instead of becoming 'no runs'."""
-    from goalgan_core.reproduction import merge_reports, reproduction_markdown, scan_runs
-    from goalgan_core.study import merge_summaries, summary_markdown
+    of every finished run at this scale, per profile), each rendered from its table, which is
+    kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
+    are kept from the existing tables instead of becoming 'no runs'."""
+    from goalgan_core.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
+    from goalgan_core.study import keep_other_rows, summary_markdown, summary_table
 
-    report = reproduction_markdown(results_dir, scale)
-    parts = []
-    for profile in ("code", "supplement"):
-        metrics = scan_runs(results_dir, scale, profile)
-        if not metrics.empty:
-            parts.append(summary_markdown(metrics, scale, profile))
-    summary = "\n".join(parts or ["# No finished runs\n"])
-    old_report, old_summary = figure_dir / "REPRODUCTION.md", figure_dir / "SUMMARY.md"
-    if merge and old_report.exists():
-        report = merge_reports(old_report.read_text(), report)
-    if merge and old_summary.exists():  # no finished run now: the old summary stands
-        summary = merge_summaries(old_summary.read_text(), summary) if parts else old_summary.read_text()
-    atomic_write_bytes(old_report, report.encode())
-    atomic_write_bytes(old_summary, summary.encode())
-    log(f"wrote {figure_dir / 'REPRODUCTION.md'} and {figure_dir / 'SUMMARY.md'}")
+    report = reproduction_table(results_dir, scale)
+    summaries = [summary_table(metrics, profile) for profile in ("code", "supplement")
+                 if not (metrics := scan_runs(results_dir, scale, profile)).empty]
+    summary = pd.concat(summaries, ignore_index=True) if summaries else summary_table(pd.DataFrame(
+        columns=["task", "method", "seed", "outer_iteration", "coverage", "wall_time_s"]), "code")
+    paths = {name: figure_dir / name for name in ("REPRODUCTION.md", "REPRODUCTION.csv", "SUMMARY.md", "SUMMARY.csv")}
+    if merge and paths["REPRODUCTION.csv"].exists():
+        report = keep_measured(read_table(paths["REPRODUCTION.csv"]), report, REPORT_KEY)
+    if merge and paths["SUMMARY.csv"].exists():
+        summary = keep_other_rows(read_table(paths["SUMMARY.csv"]), summary)
+    atomic_write_bytes(paths["REPRODUCTION.csv"], report.to_csv(index=False).encode())
+    atomic_write_bytes(paths["REPRODUCTION.md"], reproduction_markdown(report, scale).encode())
+    atomic_write_bytes(paths["SUMMARY.csv"], summary.to_csv(index=False).encode())
+    atomic_write_bytes(paths["SUMMARY.md"], summary_markdown(summary, scale).encode())
+    log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A report table as written by ``write_reports``: text cells, ``measured`` as booleans."""
+    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    if "measured" in table:
+        table["measured"] = table["measured"] == "True"
+    return table

@@ -1,12 +1,13 @@
 """Profiles and scales: the values that fill ExperimentConfig, and ``build_config``.
 
-Two *profiles* give the algorithmic values (tabulated in the README):
+Two *profiles* give the algorithmic values, one table each (``PROFILE_TABLES``; docs/profiles.md
+prints them, ``goalgan config --profiles``):
 
 * ``supplement`` (default): the values written in the paper's supplement (B.3-B.5, A.1):
   gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration, 400-step episodes with up to
   5 m/s^2, generator 128-128 / discriminator 256-256 ReLU, 200 GAN iterations, unit-variance
   goal noise, replay novelty radius = the success epsilon, N-dim policy 32-32 tanh; where the
-  supplement is silent, the code's value (see ``profile_values``).
+  supplement is silent, the code's value (``_SUPPLEMENT``).
 * ``code``: the values of the authors' code (rllab-curriculum): per environment, e.g. point maze
   policy 64-64 with fixed std, gamma 0.99 / lambda 1, 20 000 steps per TRPO iteration, generator
   256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
@@ -23,131 +24,151 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Optional
 
-from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, parse_value, resolve_key
-from goalgan_core.tasks import BUILTIN_TASKS, check_env, task_spec
+from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, resolve_key
+from goalgan_core.tasks import ANT_FAMILIES, BUILTIN_TASKS, FAMILIES, check_env, task_spec
 from goalgan_core.errors import ConfigError
 
 
-def ant_profile_values(profile: str, env: str) -> dict[str, Any]:
-    """Profile values of the Ant tasks (the authors' Ant launchers; docs/profiles.md).
+_SUPPLEMENT = {
+    "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 5.0,
+    "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
+    "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995, "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
+    "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
+    "goals.discriminator_leaky_slope": 0.0, "goals.gan_iterations": 200, "goals.pretrain_iterations": 200,
+    "goals.goal_noise": 1.0, "goals.replay_radius": None, "goals.replay_on_policy": 10000,
+    "goals.lsgan_c": 1.0, "goals.label_source": "trpo", "eval.n_rollouts": 3,
+}
+"""The supplement's values (B.3-B.5, A.1) as the point-mass mazes get them. Where it is silent,
+the authors' code value (docs/profiles.md): LSGAN c = 1, fixed policy std and on-policy replay
+states, and the policy size: B.5's 32-32 tanh policy is the N-dim point mass's ("accelerations in
+the N dimensions"); with it the U-maze plateaus at coverage ~0.53 at the quick scale, so mazes use
+the code's 64-64."""
 
-    ``code``: the authors' Ant launchers (goal_ant/ant_gan.py, maze_ant/maze_ant_gan.py): 64-64
-    tanh policy with learned std, gamma 0.99 / lambda 1 (rllab defaults), 100 000 steps per TRPO
-    iteration, 250 GAN iterations, goal noise 0.3 (Free Ant) / 0.5 (maze), on-policy replay states
-    in the maze only. ``supplement``: B.1/B.4/B.5 where they speak (policy input with the vector
-    to the goal and its distance, gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration,
-    200 GAN iterations, G 128-128 / D 256-256 ReLU, unit goal noise, novelty radius = epsilon);
-    B.5's 32-32 policy describes the point mass ("accelerations in the N dimensions"), so the
-    Ant keeps the code's 64-64. Both: 500-step episodes, 400-step coverage episodes, 3 rollouts
-    per test goal; the value baseline is the linear one (the code fits a Gaussian MLP for Free Ant).
-    Speed (both): TRPO's passes in 8192-row chunks on the run's threads (``trpo.chunk_rows``), and
-    in ``code`` all 200 episodes of a 100 000-step batch side by side (``trpo.n_envs``), the batch
-    ending less than one episode past 100 000 steps as rllab's sampler (``trpo.overshoot``).
-    """
-    maze = env == "ant-maze"
-    common = {"env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64), "trpo.chunk_rows": 8192,
-              "policy.learn_std": True, "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
-              "goals.replay_on_policy": 10000 if maze else 0, "eval.n_rollouts": 3, "eval.cell_resolution": 4}
-    if profile == "code":
-        return {**common, "env.obs_extras": "rllab", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
-                "trpo.batch_size": 100000, "trpo.batch_unit": "steps", "trpo.n_envs": 200, "trpo.overshoot": "episode",
-                "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
-                "goals.discriminator_leaky_slope": 0.1, "goals.gan_iterations": 250,
-                "goals.pretrain_iterations": 250, "goals.goal_noise": 0.5 if maze else 0.3,
-                "goals.replay_radius": 0.3}
-    return {**common, "env.obs_extras": "supplement", "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
-            "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
-            "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
-            "goals.discriminator_leaky_slope": 0.0, "goals.gan_iterations": 200,
-            "goals.pretrain_iterations": 200, "goals.goal_noise": 1.0, "goals.replay_radius": None}
+_ANT = {
+    "env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64), "policy.learn_std": True,
+    "trpo.chunk_rows": 8192, "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
+    "eval.n_rollouts": 3, "eval.cell_resolution": 4,
+}
+"""Both profiles on the Ant (the authors' Ant launchers, goal_ant/ant_gan.py and
+maze_ant/maze_ant_gan.py): 500-step episodes, 400-step coverage episodes, 64-64 tanh policy with
+learned std (B.5's 32-32 describes the point mass), the linear value baseline (the code fits a
+Gaussian MLP for Free Ant). Speed: TRPO's passes in 8192-row chunks on the run's threads."""
+
+_CODE = {
+    "trpo.batch_size": 20000, "trpo.batch_unit": "steps", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
+    "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
+    "goals.discriminator_leaky_slope": 0.1, "goals.goal_noise": 0.5, "goals.replay_radius": 0.3,
+    "goals.lsgan_c": 1.0,
+}
+"""What the authors' launchers share (rllab-curriculum, curriculum/experiments/goals/)."""
+
+_ANT_CODE = {
+    **_ANT, **_CODE, "env.obs_extras": "rllab", "trpo.batch_size": 100000, "trpo.n_envs": 200,
+    "trpo.overshoot": "episode", "goals.gan_iterations": 250, "goals.pretrain_iterations": 250,
+}
+_ANT_SUPPLEMENT = {
+    **_ANT, "env.obs_extras": "supplement", "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
+    "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
+    "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
+    "goals.discriminator_leaky_slope": 0.0, "goals.gan_iterations": 200, "goals.pretrain_iterations": 200,
+    "goals.goal_noise": 1.0, "goals.replay_radius": None,
+}
+
+PROFILE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
+    "supplement": {
+        "maze": _SUPPLEMENT,
+        "point-nd": {**_SUPPLEMENT, "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
+                     "goals.replay_on_policy": 0},
+        "ant-maze": {**_ANT_SUPPLEMENT, "goals.replay_on_policy": 10000},
+        "free-ant": {**_ANT_SUPPLEMENT, "goals.replay_on_policy": 0},
+    },
+    "code": {
+        "maze": {**_CODE, "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 4.8,
+                 "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
+                 "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
+                 "goals.replay_on_policy": 10000, "goals.label_source": "trpo", "eval.n_rollouts": 3},
+        "point-nd": {**_CODE, "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
+                     "policy.hidden_sizes": (32, 32), "policy.learn_std": True, "trpo.gamma": 0.995,
+                     "goals.gan_iterations": 100, "goals.pretrain_iterations": 30, "goals.replay_on_policy": 0,
+                     "goals.label_source": "rollouts", "eval.n_goals": 50, "eval.n_rollouts": 1},
+        "ant-maze": {**_ANT_CODE, "goals.goal_noise": 0.5, "goals.replay_on_policy": 10000},
+        "free-ant": {**_ANT_CODE, "goals.goal_noise": 0.3, "goals.replay_on_policy": 0},
+    },
+}
+"""One table per profile: the algorithmic values of each row (``tasks.FAMILIES``), as dotted
+config keys over the field defaults. ``goalgan config --profiles`` prints them (docs/profiles.md)."""
+
+GENERIC_KEYS = ("policy.", "trpo.", "goals.", "eval.n_rollouts")
+"""What a profile gives a task of the ``generic`` row: the maze row's algorithm values (policy,
+TRPO, goal generation), not the maze's episode lengths or accelerations."""
+
+
+def family_values(profile: str, family: str) -> dict[str, Any]:
+    """A profile's row for a task family (``generic``: the maze row's GENERIC_KEYS)."""
+    if profile not in PROFILE_TABLES:
+        raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
+    if family == "generic":
+        return {k: v for k, v in PROFILE_TABLES[profile]["maze"].items() if k.startswith(GENERIC_KEYS)}
+    return dict(PROFILE_TABLES[profile][family])
 
 
 def profile_values(profile: str, env: str) -> dict[str, Any]:
-    """Algorithmic values of a profile for a task, as dotted keys: the table of its family
-    (``tasks.FAMILIES``), then the task's own ``defaults``."""
+    """Algorithmic values of a profile for a task, as dotted keys: the row of its family, then
+    the task's own ``defaults``."""
     spec = task_spec(env)
-    if profile not in PROFILES:
-        raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
-    values = _family_values(profile, env, spec.family)
-    return {**values, **spec.defaults}
+    return {**family_values(profile, spec.family), **spec.defaults}
 
 
-GENERIC_KEYS = ("policy.", "trpo.", "goals.", "eval.n_rollouts")
-"""What a profile gives a task of the ``generic`` family: its algorithm values (the maze table's
-policy, TRPO, goal generation), not the maze's episode lengths or accelerations."""
+METHOD_SWITCHES: dict[str, dict[str, Any]] = {
+    "uniform-l2": {"env.dist_reward_weight": 1.0},
+    "goal-gan-true-label": {"goals.label_source": "rollouts"},
+}
+"""What defines a method beyond its generator, in every profile and task."""
 
-
-def _family_values(profile: str, env: str, family: str) -> dict[str, Any]:
-    if family == "ant":
-        return ant_profile_values(profile, env)
-    if family == "generic":
-        maze = _family_values(profile, env, "maze")
-        return {k: v for k, v in maze.items() if k.startswith(GENERIC_KEYS)}
-    if profile == "supplement":
-        # Values the supplement states (B.3-B.5, A.1). Where it is silent we take the authors'
-        # code value (docs/profiles.md): LSGAN c = 1, fixed policy std and on-policy replay states in the
-        # mazes, and the maze policy size: B.5's 32-32 tanh policy is the N-dim point mass's
-        # ("accelerations in the N dimensions"); with it the U-maze plateaus at coverage ~0.53 at
-        # the quick scale (measured, README), so mazes use the code's 64-64.
-        values = {
-            "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 5.0,
-            "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
-            "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,
-            "trpo.batch_size": 100, "trpo.batch_unit": "episodes",
-            "goals.generator_hidden": (128, 128), "goals.discriminator_hidden": (256, 256),
-            "goals.discriminator_leaky_slope": 0.0,
-            "goals.gan_iterations": 200, "goals.pretrain_iterations": 200,
-            "goals.goal_noise": 1.0, "goals.replay_radius": None, "goals.replay_on_policy": 0,
-            "goals.lsgan_c": 1.0, "goals.label_source": "trpo",
-            "eval.n_rollouts": 3,
-        }
-        if family != "point-nd":
-            values.update({"policy.hidden_sizes": (64, 64), "policy.learn_std": False,
-                           "goals.replay_on_policy": 10000})
-        return values
-    if profile == "code":
-        common = {
-            "trpo.batch_size": 20000, "trpo.batch_unit": "steps",
-            "goals.generator_hidden": (256, 256), "goals.discriminator_hidden": (128, 128),
-            "goals.discriminator_leaky_slope": 0.1,
-            "goals.goal_noise": 0.5, "goals.replay_radius": 0.3, "goals.lsgan_c": 1.0,
-        }
-        if family == "point-nd":
-            return {**common,
-                    "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
-                    "policy.hidden_sizes": (32, 32), "policy.learn_std": True,
-                    "trpo.gamma": 0.995, "trpo.gae_lambda": 1.0,
-                    "goals.gan_iterations": 100, "goals.pretrain_iterations": 30,
-                    "goals.replay_on_policy": 0, "goals.label_source": "rollouts",
-                    "eval.n_goals": 50, "eval.n_rollouts": 1}
-        return {**common,
-                "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 4.8,
-                "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
-                "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,
-                "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
-                "goals.replay_on_policy": 10000, "goals.label_source": "trpo",
-                "eval.n_rollouts": 3}
-    raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")  # pragma: no cover
+SAGG_RIAC_CODE = {"sagg.mode3_sigma": 0.1, "sagg.competence": "success", "sagg.interest": "rllab_compat",
+                  "sagg.mode_draw": "fixed_counts"}
+SAGG_RIAC_TABLES: dict[str, dict[str, dict[str, Any]]] = {
+    "supplement": {"point-nd": {"sagg.n_goals": 200}, "other": {"sagg.n_goals": 300}},
+    "code": {"point-nd": {"sagg.n_goals": 200, "sagg.gmax": 100, **SAGG_RIAC_CODE},
+             "other": {"sagg.n_goals": 300, "sagg.gmax": 500, **SAGG_RIAC_CODE}},
+}
+"""SAGG-RIAC's disputed choices (docs/methods.md): the supplement's value in the ``supplement``
+profile, the authors' launchers' in ``code``; per profile, the N-dim row and every other task."""
 
 
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
-    """Values a method implies (its defining switch), and its settings under a profile.
-
-    The SAGG-RIAC and self-play disputed choices (docs/methods.md) take the supplement's
-    value in the ``supplement`` profile and the authors' launchers' value in ``code``.
-    """
-    values: dict[str, Any] = {}
-    if method == "uniform-l2":
-        values["env.dist_reward_weight"] = 1.0
-    elif method == "goal-gan-true-label":
-        values["goals.label_source"] = "rollouts"
-    elif method == "sagg-riac":
-        values["sagg.n_goals"] = 200 if env == "point-nd" else 300
-        if profile == "code":
-            values.update({"sagg.gmax": 100 if env == "point-nd" else 500, "sagg.mode3_sigma": 0.1,
-                           "sagg.competence": "success", "sagg.interest": "rllab_compat",
-                           "sagg.mode_draw": "fixed_counts"})
+    """Values a method implies (``METHOD_SWITCHES``) and its settings under a profile."""
+    values = dict(METHOD_SWITCHES.get(method, {}))
+    if method == "sagg-riac":
+        rows = SAGG_RIAC_TABLES[profile]
+        values.update(rows.get(task_spec(env).family, rows["other"]))
     return values
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, tuple):
+        return "-".join(str(v) for v in value)
+    return "none" if value is None else str(value)
+
+
+def profile_tables_markdown() -> str:
+    """The profile tables as markdown, one per profile: a row per key any table sets, a column
+    per family, each cell the value a task of that family gets (the field default where the
+    table is silent)."""
+    from goalgan_core.config import ExperimentConfig
+
+    defaults = {f"{section}.{key}": value for section, fields in ExperimentConfig().to_dict().items()
+                for key, value in fields.items()}
+    families = [f for f in FAMILIES if f != "generic"]
+    keys = sorted({k for table in PROFILE_TABLES.values() for row in table.values() for k in row},
+                  key=list(defaults).index)
+    out = []
+    for profile, table in PROFILE_TABLES.items():
+        out += [f"`{profile}`:", "", "| key | " + " | ".join(families) + " |", "| --- |" + " --- |" * len(families)]
+        out += [f"| `{key}` | " + " | ".join(_cell(table[f].get(key, defaults[key])) for f in families) + " |"
+                for key in keys]
+        out.append("")
+    return "\n".join(out)
 
 
 PAPER_BUDGET_AT_QUICK = {spec.name: spec.paper_budget_at_quick for spec in BUILTIN_TASKS if spec.paper_budget_at_quick}
@@ -163,7 +184,7 @@ def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
     episodes = base.get("trpo.batch_unit", "episodes") == "episodes"
     spec = task_spec(env)
     family = spec.family
-    if family == "ant" and scale in ("quick", "smoke"):
+    if family in ANT_FAMILIES and scale in ("quick", "smoke"):
         return ant_scale_values(scale, episodes, base)
     if scale == "paper":
         return {"run.outer_iterations": 100 if family == "point-nd" else 300}
@@ -255,8 +276,8 @@ def build_config(
         section, name = key.split(".")
         data[section][name] = value
     for key, text in (overrides or {}).items():
-        section, name, tp = resolve_key(key)
-        data[section][name] = parse_value(text, tp, key)
+        section, name, _ = resolve_key(key)
+        data[section][name] = text  # from_dict coerces it to the field's type
     cfg = ExperimentConfig.from_dict(data)
     check_env(cfg.env)
     return cfg

@@ -77,10 +77,50 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
     return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean
 
 
-def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> str:
-    """The report: one line per target, our value per profile, and whether it is within tolerance."""
+REPORT_KEY = ["check", "N", "profile"]
+"""What names one row of the reproduction table: a target (check and dimension) under a profile."""
+
+
+def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> pd.DataFrame:
+    """One row per target and profile: the paper's columns (check, env, method, N, iteration,
+    paper, tol), then ours: the measured text, whether it is within tolerance (ok) and whether
+    the results tree held runs for it (measured)."""
     targets = paper_targets()
     runs = {p: scan_runs(results, scale, p) for p in profiles}
+    rows = []
+    for _, row in targets.iterrows():
+        simple = row["check"] != "M1" and "|" not in str(row["iteration"])
+        paper = {"check": row["check"], "env": row["env"], "method": row["method"],
+                 "N": "" if pd.isna(row["dim"]) else str(int(row["dim"])),
+                 "iteration": str(row["iteration"]).replace("|", " / ") if isinstance(row["iteration"], str) else "",
+                 "paper": str(row["target"] if isinstance(row["target"], str) else row["what"]).replace("|", " / "),
+                 "tol": "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"}
+        for p in profiles:
+            text, mean = _measure(runs[p], row)
+            ok = "-"
+            if mean is not None and simple and pd.notna(row["tolerance"]):
+                ok = "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
+            elif mean is not None and row["check"] == "M1":
+                ok = "yes" if mean >= 1.0 else "no"
+            rows.append({**paper, "profile": p, "ours": text, "ok": ok, "measured": text != "no runs"})
+    return pd.DataFrame(rows)
+
+
+def keep_measured(old: pd.DataFrame, new: pd.DataFrame, key: Sequence[str]) -> pd.DataFrame:
+    """``new`` with each row that found no runs (``measured`` False) replaced by ``old``'s row of the
+    same key where that one was measured: a partial results tree (``goalgan figures --only``)
+    updates the rows it has runs for and keeps the others' earlier values."""
+    key = list(key)
+    earlier = old[old["measured"].astype(bool)].set_index(key)
+    out = new.set_index(key).copy()
+    carry = [k for k in out.index[~out["measured"].astype(bool)] if k in earlier.index]
+    out.loc[carry, earlier.columns] = earlier.loc[carry, out.columns.intersection(earlier.columns)].to_numpy()
+    return out.reset_index()[new.columns]
+
+
+def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
+    """The report: one line per target, our value and 'ok?' per profile (``reproduction_table``)."""
+    profiles = list(dict.fromkeys(table["profile"]))
     head = " | ".join(f"ours, {p} profile | ok?" for p in profiles)
     lines = [f"# Reproduction report ({scale} scale)", "",
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
@@ -90,55 +130,13 @@ def reproduction_markdown(results: Path, scale: str, profiles: Sequence[str] = (
              "than the paper's is the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- |" * len(profiles)]
-    for _, row in targets.iterrows():
-        cells = []
-        simple = row["check"] != "M1" and "|" not in str(row["iteration"])
+    paper_columns = ["check", "env", "method", "N", "iteration", "paper", "tol"]
+    for _, target in table.groupby(["check", "N"], sort=False):
+        by_profile = target.set_index("profile")
+        first = target.iloc[0]
+        cells = [str(first[c]) for c in paper_columns]
         for p in profiles:
-            text, mean = _measure(runs[p], row)
-            ok = "-"
-            if mean is not None and simple and pd.notna(row["tolerance"]):
-                ok = "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
-            elif mean is not None and row["check"] == "M1":
-                ok = "yes" if mean >= 1.0 else "no"
-            cells += [text, ok]
-        dim = "" if pd.isna(row["dim"]) else str(int(row["dim"]))
-        iteration = row["iteration"] if isinstance(row["iteration"], str) else ""
-        target = row["target"] if isinstance(row["target"], str) else row["what"]
-        tol = "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"
-        head_cells = [row["check"], row["env"], row["method"], dim, iteration.replace("|", " / "),
-                      str(target).replace("|", " / "), tol]  # a bare '|' would split the cell
-        lines.append("| " + " | ".join(head_cells + cells) + " |")
+            cells += [str(by_profile.loc[p, "ours"]), str(by_profile.loc[p, "ok"])] if p in by_profile.index \
+                else ["no runs", "-"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
-
-
-def merge_reports(old: str, new: str) -> str:
-    """Table rows of ``new`` that found no runs ('no runs' in every measurement cell) replaced by
-    the row with the same key (first column, and N) from ``old`` where that one holds a
-    measurement: a partial results tree (e.g. ``goalgan figures --only``) updates the rows it has
-    runs for and keeps the others' earlier values."""
-    def split(line: str) -> list[str]:
-        return [c.strip() for c in line.strip().strip("|").split("|")]
-
-    def key(line: str) -> tuple[str, ...]:
-        return tuple(split(line)[0:4:3])  # check and N
-
-    def measured(line: str) -> list[str]:
-        return split(line)[7::2]
-
-    header = next((line for line in new.splitlines() if line.startswith("| check")), "")
-    # rows of another width are malformed (an old report's bare '|' split a cell): never carried
-    previous = {key(line): line for line in old.splitlines() if line.startswith("| ") and "---" not in line
-                and len(split(line)) == len(split(header))
-                and any(c != "no runs" and not c.startswith("not ") for c in measured(line))}
-    out, carried = [], 0
-    for line in new.splitlines():
-        if line.startswith("| ") and "---" not in line and "no runs" in line:
-            cells = measured(line)
-            if cells and all(c == "no runs" for c in cells) and key(line) in previous:
-                line, carried = previous[key(line)], carried + 1
-        out.append(line)
-    if carried:
-        at = next(i for i, line in enumerate(out) if line.startswith("| check"))
-        out.insert(at, f"{carried} rows whose runs are not in the results tree of this run were carried over "
-                       "unchanged from the previous report (a partial `goalgan figures --only` run).\n")
-    return "\n".join(out) + "\n"

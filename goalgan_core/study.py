@@ -120,53 +120,51 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     return path
 
 
-def summary_markdown(metrics: pd.DataFrame, scale: str, profile: str) -> str:
-    """Final coverage per task and method: mean, 95% bootstrap CI and per-seed values, plus the
-    mean wall time of a run, as a markdown table (written beside the figures)."""
+SUMMARY_KEY = ["profile", "task", "method"]
+
+
+def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """Final coverage per task and method of one profile's runs: mean, 95% bootstrap CI,
+    per-seed values and the mean wall time of a run (text cells, as SUMMARY.md shows them)."""
     from goalgan_core.stats import mean_and_interval
 
-    lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
-             "Generated from the runs in the results tree; mean over seeds with a 95% "
-             "percentile bootstrap interval (2000 resamples, random_state=0).", "",
-             "| task | method | outer iterations | coverage (mean) | 95% CI | per seed | wall time per run (s) |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    rows = []
     last = metrics.loc[metrics.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
     for (task, method), group in last.groupby(["task", "method"], sort=True):
         group = group.sort_values("seed")
         mean, interval = mean_and_interval(group["coverage"].to_numpy(), 3)
-        seeds = ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"]))
-        lines.append(f"| {task} | {method} | {int(group['outer_iteration'].min())} | {mean:.3f} | "
-                     f"{interval or '- (one seed)'} | {seeds} | {group['wall_time_s'].mean():.0f} |")
-    return "\n".join(lines) + "\n"
+        rows.append({"profile": profile, "task": task, "method": method,
+                     "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
+                     "95% CI": str(interval or "- (one seed)"),
+                     "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
+                     "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
+    return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
 
 
-def merge_summaries(old: str, new: str) -> str:
-    """``new`` SUMMARY.md sections with the rows (task, method) of ``old`` that ``new`` lacks kept:
-    a partial results tree (``goalgan figures --only``) adds or updates its runs' rows only."""
-    def sections(text: str) -> dict[str, tuple[list[str], dict[tuple[str, str], str]]]:
-        out: dict[str, tuple[list[str], dict[tuple[str, str], str]]] = {}
-        head = None
-        for line in text.splitlines():
-            if line.startswith("# Final coverage"):
-                head = line
-                out[head] = ([line], {})
-            elif head is not None:
-                cells = [c.strip() for c in line.strip("|").split("|")]
-                if line.startswith("| ") and "---" not in line and cells[0] != "task":
-                    out[head][1][(cells[0], cells[1])] = line
-                else:
-                    out[head][0].append(line)
-        return out
+SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "95% CI", "per seed", "wall time per run (s)"]
 
-    before, after = sections(old), sections(new)
+
+def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
+    """``new`` plus the rows of ``old`` whose (profile, task, method) ``new`` lacks: a partial
+    results tree (``goalgan figures --only``) adds or updates its runs' rows only."""
+    keys = set(map(tuple, new[SUMMARY_KEY].to_numpy()))
+    kept = old[[tuple(k) not in keys for k in old[SUMMARY_KEY].to_numpy()]]
+    return pd.concat([new, kept], ignore_index=True).sort_values(SUMMARY_KEY).reset_index(drop=True)
+
+
+def summary_markdown(table: pd.DataFrame, scale: str) -> str:
+    """SUMMARY.md from ``summary_table`` rows: a section per profile (code first)."""
     parts = []
-    for head in list(before) + [h for h in after if h not in before]:
-        preamble, rows = after[head] if head in after else before[head]
-        while preamble and not preamble[-1].strip():  # the blank line between sections
-            preamble = preamble[:-1]
-        merged = {**before.get(head, ([], {}))[1], **rows}
-        parts.append("\n".join([*preamble, *(merged[k] for k in sorted(merged))]) + "\n")
-    return "\n".join(parts)
+    for profile in sorted(table["profile"].unique(), key=lambda p: (p != "code", p)):
+        rows = table[table["profile"] == profile].sort_values(["task", "method"])
+        lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
+                 "Generated from the runs in the results tree; mean over seeds with a 95% "
+                 "percentile bootstrap interval (2000 resamples, random_state=0).", "",
+                 "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
+        lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
+                  for _, r in rows.iterrows()]
+        parts.append("\n".join(lines) + "\n")
+    return "\n".join(parts or ["# No finished runs\n"])
 
 
 def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:

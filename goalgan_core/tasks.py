@@ -27,10 +27,13 @@ from goalgan_core.envs.base import GoalTask
 from goalgan_core.envs.registry import BUILDERS
 from goalgan_core.errors import ConfigError
 
-FAMILIES = ("maze", "point-nd", "ant", "generic")
-"""Profile tables (``profiles.py``): the point-mass mazes, the N-dim point mass, the Ant tasks,
-and ``generic`` for tasks the profiles know nothing about (the profile's algorithm values only;
-horizons and the like come from the task's ``defaults``)."""
+FAMILIES = ("maze", "point-nd", "ant-maze", "free-ant", "generic")
+"""Rows of the profile tables (``profiles.PROFILE_TABLES``): the point-mass mazes, the N-dim point
+mass, the Ant in a maze, the Ant on a plane, and ``generic`` for tasks the profiles know nothing
+about (the profile's algorithm values only; horizons and the like come from the task's
+``defaults``)."""
+ANT_FAMILIES = ("ant-maze", "free-ant")
+"""Rows of the Ant tasks (their own reduced scales, contact forces)."""
 
 
 @dataclass(frozen=True)
@@ -67,9 +70,9 @@ BUILTIN_TASKS = (
              needs_maze_file=True, in_sweeps=False, seconds_per_iteration=6.0),
     TaskSpec("point-nd", BUILDERS["point-nd"], "point-nd", "N-dim point mass", takes_dim=True,
              paper_budget_at_quick=100, seconds_per_iteration=2.3),
-    TaskSpec("free-ant", BUILDERS["free-ant"], "ant", "MuJoCo Ant on a plane, goals in [-5, 5]^2",
+    TaskSpec("free-ant", BUILDERS["free-ant"], "free-ant", "MuJoCo Ant on a plane, goals in [-5, 5]^2",
              seconds_per_iteration=28.0),
-    TaskSpec("ant-maze", BUILDERS["ant-maze"], "ant", "MuJoCo Ant in the U-maze (or a maze file)",
+    TaskSpec("ant-maze", BUILDERS["ant-maze"], "ant-maze", "MuJoCo Ant in the U-maze (or a maze file)",
              takes_maze_file=True, seconds_per_iteration=42.0),
 )
 TASKS: dict[str, TaskSpec] = {spec.name: spec for spec in BUILTIN_TASKS}
@@ -127,7 +130,7 @@ def check_env(env: EnvConfig) -> TaskSpec:
         raise ConfigError(f"env {env.name!r} needs a maze file; pass --maze-file FILE")
     if env.maze_file is not None and not spec.takes_maze_file:
         raise ConfigError(f"env.maze_file is only for envs 'maze' and 'ant-maze' (got env {env.name!r})")
-    if env.contact_forces and spec.family != "ant":
+    if env.contact_forces and spec.family not in ANT_FAMILIES:
         raise ConfigError(f"env.contact_forces is only for the Ant tasks (got env {env.name!r})")
     return spec
 

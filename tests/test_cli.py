@@ -25,7 +25,7 @@ def _run(capsys, *argv):
     (["run", "--env", "point-maze", "--set", "trpo.bogus=1", "--out", "x"], "unknown key 'bogus'"),
     (["run", "--env", "point-maze", "--set", "novalue", "--out", "x"], "must look like section.key=value"),
     (["run", "--env", "point-maze", "--set", "policy.hidden_sizes=a,b", "--out", "x"], "must be an integer"),
-    (["run", "--env", "point-nd", "--dim", "11", "--out", "x"], "env.dim=11 is out of range"),
+    (["run", "--env", "point-nd", "--dim", "11", "--out", "x"], "env.dim=11 must be in [2, 10]"),
     (["run", "--env", "maze", "--out", "x"], "needs a maze file"),
     (["run", "--env", "point-maze"], "the following arguments are required: --out"),
     (["run", "--env", "point-maze", "--seed", "-3", "--out", "x"], "run.seed=-3 must be a non-negative integer"),

@@ -7,32 +7,81 @@ from goalgan_core.profiles import build_config
 from goalgan_core.errors import ConfigError
 
 
-def test_supplement_is_the_default_profile_with_its_values():
-    cfg = build_config("point-maze", scale="paper")
+SUPPLEMENT_STATES = {
+    "trpo.gamma": 0.998, "trpo.gae_lambda": 0.995,          # B.5: discount 0.998, GAE lambda 0.995
+    "trpo.batch_size": 100, "trpo.batch_unit": "episodes",  # B.5: 100 episodes per TRPO iteration
+    "goals.generator_hidden": (128, 128),                   # A.1: generator 2 x 128 ReLU
+    "goals.discriminator_hidden": (256, 256),               # A.1: discriminator 2 x 256 ReLU
+    "goals.gan_iterations": 200, "goals.goal_noise": 1.0,   # A.1: 200 iterations; unit-variance noise
+    "goals.n_new_goals": 200, "goals.n_old_goals": 100,     # A.1: 2/3 new goals, 1/3 replay of 300
+    "goals.r_min": 0.1, "goals.r_max": 0.9,                 # paper §4: R_min, R_max
+    "trpo.max_kl": 0.01, "run.outer_iterations": 300,
+}
+"""What the paper's supplement states (sections in the comments), for every built-in task."""
+
+CODE_LAUNCHERS = {
+    "point-maze": {"trpo.batch_size": 20000, "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0, "env.horizon": 400,
+                   "goals.goal_noise": 0.5, "goals.replay_on_policy": 10000, "goals.gan_iterations": 300,
+                   "policy.hidden_sizes": (64, 64), "policy.learn_std": False},   # maze/maze_gan.py
+    "point-nd": {"env.horizon": 200, "trpo.gamma": 0.995, "goals.pretrain_iterations": 30,
+                 "goals.gan_iterations": 100, "goals.label_source": "rollouts",
+                 "run.outer_iterations": 100},                                     # point_nd/goal_point_nd_gan.py
+    "free-ant": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.3,
+                 "goals.gan_iterations": 250, "goals.replay_on_policy": 0},        # goal_ant/ant_gan.py
+    "ant-maze": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.5,
+                 "goals.replay_on_policy": 10000},                                 # maze_ant/maze_ant_gan.py
+}
+"""Values of the authors' launchers (rllab-curriculum, curriculum/experiments/goals/...)."""
+
+
+def _value(cfg, key):
+    section, name = key.split(".")
+    return getattr(getattr(cfg, section), name)
+
+
+@pytest.mark.parametrize("env", ["point-maze", "multi-path-maze", "free-ant", "ant-maze"])
+def test_supplement_profile_is_the_default_and_gives_what_the_supplement_states(env):
+    cfg = build_config(env, scale="paper")
     assert cfg.run.profile == "supplement"
-    assert cfg.trpo.gamma == 0.998 and cfg.trpo.gae_lambda == 0.995
-    assert cfg.trpo.batch_size == 100 and cfg.trpo.batch_unit == "episodes"
-    assert cfg.policy.hidden_sizes == (64, 64) and not cfg.policy.learn_std  # maze: code value
-    assert cfg.goals.lsgan_c == 1.0 and cfg.goals.replay_radius is None  # novelty radius = epsilon
-    nd = build_config("point-nd", scale="paper", dim=3)
-    assert nd.policy.hidden_sizes == (32, 32) and nd.policy.learn_std and nd.goals.replay_on_policy == 0
-    assert cfg.goals.generator_hidden == (128, 128) and cfg.goals.discriminator_hidden == (256, 256)
-    assert cfg.goals.gan_iterations == 200 and cfg.goals.goal_noise == 1.0
-    assert cfg.env.horizon == 400 and cfg.env.accel_max == 5.0
-    assert cfg.run.outer_iterations == 300
+    assert {k: _value(cfg, k) for k in SUPPLEMENT_STATES} == SUPPLEMENT_STATES
+    assert cfg.goals.replay_radius is None  # novelty radius = the success epsilon
 
 
-def test_code_profile_values_per_environment():
-    maze = build_config("point-maze", profile="code", scale="paper")
-    assert maze.trpo.batch_size == 20000 and maze.trpo.batch_unit == "steps"
-    assert maze.trpo.gamma == 0.99 and maze.trpo.gae_lambda == 1.0
-    assert maze.policy.hidden_sizes == (64, 64) and not maze.policy.learn_std
-    assert maze.goals.lsgan_c == 1.0 and maze.goals.discriminator_leaky_slope == 0.1
-    assert maze.goals.replay_radius == 0.3 and maze.goals.replay_on_policy == 10000
-    nd = build_config("point-nd", profile="code", scale="paper", dim=4)
-    assert nd.env.dim == 4 and nd.env.horizon == 200 and nd.env.accel_max == 2.0
-    assert nd.trpo.gamma == 0.995 and nd.goals.label_source == "rollouts"
-    assert nd.run.outer_iterations == 100
+@pytest.mark.parametrize("env", sorted(CODE_LAUNCHERS))
+def test_code_profile_gives_the_authors_launcher_values(env):
+    cfg = build_config(env, profile="code", scale="paper", **({"dim": 4} if env == "point-nd" else {}))
+    assert {k: _value(cfg, k) for k in CODE_LAUNCHERS[env]} == CODE_LAUNCHERS[env]
+
+
+def test_a_user_task_gets_the_profiles_algorithm_values_but_not_the_mazes_dynamics():
+    """A task the profiles do not know (family 'generic') must not silently inherit the maze's
+    horizon or accelerations: those keep the field defaults unless the task sets them."""
+    from goalgan_core.config import EnvConfig
+    from goalgan_core.envs import make_task
+    from goalgan_core.tasks import TASKS, register_task
+
+    register_task("generic-test-task", lambda env_cfg, eval_cfg: make_task(EnvConfig()),
+                  defaults={"env.horizon": 77})
+    try:
+        for profile in ("supplement", "code"):
+            user = build_config("generic-test-task", profile=profile, scale="paper")
+            maze = build_config("point-maze", profile=profile, scale="paper")
+            assert user.env.horizon == 77
+            assert user.env.accel_max == EnvConfig().accel_max  # code maze: 4.8; not inherited
+            assert (user.trpo, user.goals.goal_noise) == (maze.trpo, maze.goals.goal_noise)
+    finally:
+        TASKS.pop("generic-test-task", None)
+
+
+def test_docs_profile_tables_are_the_generated_ones():
+    from pathlib import Path
+
+    from goalgan_core.profiles import profile_tables_markdown
+
+    doc = (Path(__file__).parents[1] / "docs" / "profiles.md").read_text()
+    start, end = "<!-- profile tables: generated -->\n", "<!-- end of generated profile tables -->"
+    assert doc[doc.index(start) + len(start):doc.index(end)] == profile_tables_markdown(), \
+        "docs/profiles.md is stale: paste the output of `goalgan config --profiles` between its markers"
 
 
 def test_quick_scale_runs_ndim_and_multipath_at_the_paper_budget():
@@ -104,3 +153,47 @@ def test_config_list_names_every_set_key_with_its_type_default_and_doc(capsys):
     assert main(["config", "--env", "point-nd", "--dim", "3", "--profile", "code", "--set", "trpo.max_kl=0.02"]) == 0
     resolved = json.loads(capsys.readouterr().out)
     assert resolved["env"]["dim"] == 3 and resolved["trpo"]["max_kl"] == 0.02
+
+
+def test_every_bound_in_field_metadata_is_enforced_with_a_message_naming_key_and_bound():
+    """Property: for each numeric bound a field declares, its default passes and a value just
+    past the bound is refused in one line that names the key and repeats the bound."""
+    import dataclasses
+    import re
+
+    from goalgan_core.config import ExperimentConfig
+
+    checked = 0
+    for section in dataclasses.fields(ExperimentConfig):
+        cls = type(getattr(ExperimentConfig(), section.name))
+        for f in dataclasses.fields(cls):
+            rule = f.metadata.get("rule")
+            bound = re.fullmatch(r"must be (>=|>) (\S+)|must be in ([\[(])(\S+), (\S+)([\])])", rule.says) if rule else None
+            if bound is None:
+                continue
+            if bound.group(1):
+                bad = float(bound.group(2)) - (1 if bound.group(1) == ">=" else 0)
+            else:
+                low = float(bound.group(4))
+                bad = low - (1 if bound.group(3) == "[" else 0)
+            if isinstance(f.default, int):
+                bad = int(bad)
+            with pytest.raises(ConfigError) as err:
+                cls(**{f.name: bad})
+            assert str(err.value).startswith(f"{section.name}.{f.name}=") and rule.says in str(err.value)
+            checked += 1
+    assert checked >= 50
+
+
+@pytest.mark.parametrize("section, key, value, text", [
+    ("policy", "hidden_sizes", [64, 64], "64,64"), ("goals", "replay_radius", None, "none"),
+    ("goals", "replay_radius", 0.3, "0.3"), ("policy", "learn_std", False, "false"),
+    ("trpo", "cg_iters", 12, "12"), ("env", "maze_file", None, "null"),
+])
+def test_json_values_and_set_text_convert_to_the_same_field_value(section, key, value, text):
+    from goalgan_core.config import ExperimentConfig
+
+    from_json = ExperimentConfig.from_dict({section: {key: value}})
+    from_text = ExperimentConfig.from_dict({section: {key: text}})
+    assert from_json == from_text
+    assert getattr(getattr(from_json, section), key) == (tuple(value) if isinstance(value, list) else value)

@@ -195,3 +195,33 @@ def test_fresh_test_goals_and_uniform_replay_states_are_drawn_as_asked():
     assert first.shape == second.shape == (cfg.eval.n_goals, 3) and not np.allclose(first, second)
     assert exp.task.is_feasible(second).all()
     assert row["teacher_env_steps_iter"] >= 300  # the replay's states came from rollouts of their own
+
+
+def test_blas_is_held_at_one_thread_during_a_run_and_left_alone_on_import(smoke_cfg):
+    import subprocess
+    import sys
+
+    import threadpoolctl
+
+    probe = ("import numpy, threadpoolctl; {extra}"
+             "print(max(i['num_threads'] for i in threadpoolctl.threadpool_info() if i['user_api'] == 'blas'))")
+    env = {k: v for k, v in __import__("os").environ.items() if not k.endswith("_NUM_THREADS")}
+    without = subprocess.run([sys.executable, "-c", probe.format(extra="")], env=env, capture_output=True, text=True)
+    with_import = subprocess.run([sys.executable, "-c", probe.format(extra="import goalgan_core; ")], env=env,
+                                 capture_output=True, text=True)
+    assert with_import.stdout == without.stdout and without.stdout.strip()
+
+    seen = []
+
+    class Probe:
+        def on_iteration(self, row):
+            seen.append(max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"))
+
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        import dataclasses
+
+        cfg = dataclasses.replace(smoke_cfg, run=dataclasses.replace(smoke_cfg.run, outer_iterations=1))
+        run_experiment(cfg, callbacks=[Probe()])
+        after = max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas")
+    assert seen and set(seen) == {1}
+    assert after == 2

@@ -95,10 +95,11 @@ def test_what_the_adapter_cannot_use_is_a_one_line_error():
 def test_goal_gan_on_gymnasium_robotics_point_maze_raises_coverage():
     pytest.importorskip("gymnasium_robotics")
     cfg = goalgan_core.build_config("examples.pointmaze_umaze:make_task", "goal-gan", seed=0, scale="quick",
-                                    profile="code", overrides={"run.outer_iterations": "4", "trpo.batch_size": "5000",
+                                    profile="code", overrides={"run.outer_iterations": "8", "trpo.batch_size": "5000",
                                                                "env.horizon": "300", "env.eval_horizon": "300"})
     metrics = goalgan_core.run_experiment(cfg)
-    assert metrics["coverage"].iloc[-1] > metrics["coverage"].iloc[0] + 0.05
+    # single coverage values swing by ~0.1 between iterations here: compare the last three's mean
+    assert metrics["coverage"].iloc[-3:].mean() > metrics["coverage"].iloc[0] + 0.1
 
 
 def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):

@@ -69,35 +69,34 @@ def test_unknown_figure_name_is_a_one_line_error(capsys, tmp_path):
     assert code == 2 and "'fig99' is not a figure" in err and "\n" not in err
 
 
-def test_partial_reports_keep_the_rows_they_have_no_runs_for():
-    from goalgan_core.reproduction import merge_reports
-    from goalgan_core.study import merge_summaries
+def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
+    """A ``goalgan figures --only`` run updates the report rows it has runs for and keeps the
+    others, through the tables kept beside the reports (no markdown is parsed back)."""
+    import pandas as pd
 
-    head = "| check | env | method | N | iteration | paper | tol | ours, supplement profile | ok? | ours, code profile | ok? |"
-    old = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | 0.50 (3 seeds) | no | no runs | - |",
-                     "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | 0.98 (3 seeds) | yes | 0.99 (3 seeds) | yes |"])
-    new = "\n".join([head, "| A1 | ant-maze | goal-gan |  | 300 | 0.57 | 0.06 | no runs | - | no runs | - |",
-                     "| N1 | point-nd | goal-gan | 2 | 100 | 1.00 | 0.06 | no runs | - | 0.97 (5 seeds) | yes |"])
-    broken = "| S1 | ant-maze | sagg-riac |  | 2|100 | 54|1442 |  | not run | - | not run | - |"  # split cells
-    text = merge_reports(old + "\n" + broken, new + "\n| S1 | ant-maze | sagg-riac |  | 2 / 100 | 54 / 1442 |  | no runs | - | no runs | - |")
-    assert broken not in text
-    merged = [line for line in text.splitlines() if line.startswith("| ")]
-    assert merged[1] == old.splitlines()[1]  # nothing measured now: the old row stays
-    assert merged[2] == new.splitlines()[2]  # measured now (one profile): the new row
-    assert "1 rows whose runs are not in the results tree" in text
-    section = "# Final coverage of every run (quick scale, code profile)\n\n| task | method | x |\n| --- | --- | --- |\n"
-    old_summary = section + "| point-maze | goal-gan | 1 |\n| point-maze | uniform | 2 |\n"
-    new_summary = section + "| free-ant | goal-gan | 3 |\n| point-maze | uniform | 4 |\n"
-    rows = [line for line in merge_summaries(old_summary, new_summary).splitlines() if line.startswith("| ")]
-    assert rows[2:] == ["| free-ant | goal-gan | 3 |", "| point-maze | goal-gan | 1 |", "| point-maze | uniform | 4 |"]
-    # a section of the old file only (here the first of two) keeps its table contiguous
-    other = section.replace("code profile", "supplement profile") + "| point-nd-2 | uniform | 5 |\n"
-    merged = merge_summaries(other + "\n" + old_summary, new_summary).splitlines()
-    at = merged.index("| --- | --- | --- |")
-    assert merged[at + 1] == "| point-nd-2 | uniform | 5 |"
-    # a section of the new file only (a profile's first finished run) is added
-    merged = merge_summaries(old_summary, new_summary + "\n" + other)
-    assert "| point-nd-2 | uniform | 5 |" in merged.splitlines() and "| point-maze | goal-gan | 1 |" in merged
+    from goalgan_core.figures import read_table, write_reports
+    from goalgan_core.study import run_study
+    from goalgan_core.sweep import RunSpec
+
+    figures = tmp_path / "figs"
+    assert run_study([RunSpec("point-nd", "uniform", 0, 2)], "smoke", "code", tmp_path / "a") == []
+    write_reports(tmp_path / "a", "smoke", figures)
+    first = read_table(figures / "REPRODUCTION.csv")
+    n4 = (first["check"] == "N4") & (first["N"] == "2") & (first["profile"] == "code")
+    assert first.loc[n4, "measured"].all() and first.loc[n4, "ours"].str.contains("seed 0").all()
+    assert run_study([RunSpec("point-nd", "oracle-feasible", 0, 3)], "smoke", "code", tmp_path / "b") == []
+    write_reports(tmp_path / "b", "smoke", figures, merge=True)  # another tree: N = 2's runs missing
+    second = read_table(figures / "REPRODUCTION.csv")
+    pd.testing.assert_frame_equal(second[n4], first[n4])  # not measured now: kept
+    oracle3 = (second["check"] == "N5") & (second["N"] == "3") & (second["profile"] == "code")
+    assert second.loc[oracle3, "measured"].all()  # measured now: the new row
+    report = (figures / "REPRODUCTION.md").read_text()
+    assert first.loc[n4, "ours"].iloc[0] in report
+    summary = read_table(figures / "SUMMARY.csv")
+    assert set(zip(summary["task"], summary["method"])) == {("point-nd-2", "uniform"), ("point-nd-3", "oracle-feasible")}
+    assert "| point-nd-2 | uniform |" in (figures / "SUMMARY.md").read_text()
+    write_reports(tmp_path / "b", "smoke", figures)  # a full run: only what the tree holds
+    assert set(read_table(figures / "SUMMARY.csv")["task"]) == {"point-nd-3"}
 
 
 def test_notebook_paths_resolve_from_the_repository_whatever_the_working_directory(monkeypatch, tmp_path):

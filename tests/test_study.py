@@ -34,14 +34,14 @@ def test_goal_snapshot_figure_from_a_real_run(tmp_path):
 
 
 def test_reproduction_report_from_real_runs(tmp_path):
-    from goalgan_core.reproduction import paper_curves, paper_targets, reproduction_markdown
+    from goalgan_core.reproduction import paper_curves, paper_targets, reproduction_markdown, reproduction_table
 
     targets = paper_targets()
     assert {"N1", "N3", "N4", "N5", "A1", "F1", "S1"} <= set(targets["check"])
     assert set(paper_curves()["method"]) >= {"goal-gan", "self-play", "sagg-riac", "oracle"}
     specs = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "oracle-feasible", 0, 2)]
     assert run_study(specs, "smoke", "code", tmp_path) == []
-    report = reproduction_markdown(tmp_path, "smoke", profiles=("code",))
+    report = reproduction_markdown(reproduction_table(tmp_path, "smoke", profiles=("code",)), "smoke")
     cells = [line.split(" | ") for line in report.splitlines() if line.startswith("| N")]
     rows = {(c[0][2:], c[2], c[3]): " | ".join(c) for c in cells}  # (check, method, N) -> line
     final = load_study(specs, "smoke", "code", tmp_path).query("outer_iteration == 4")
@@ -55,11 +55,11 @@ def test_reproduction_report_from_real_runs(tmp_path):
 def test_summary_gives_an_interval_only_from_two_or_more_seeds():
     import pandas as pd
 
-    from goalgan_core.study import summary_markdown
+    from goalgan_core.study import summary_markdown, summary_table
 
     rows = [{"task": "point-maze", "method": m, "seed": s, "outer_iteration": 3, "coverage": 0.5 + 0.1 * s,
              "wall_time_s": 10.0} for m, seeds in (("goal-gan", (0, 1)), ("uniform", (0,))) for s in seeds]
-    lines = {line.split(" | ")[1]: line for line in summary_markdown(pd.DataFrame(rows), "smoke", "code").splitlines()
+    lines = {line.split(" | ")[1]: line for line in summary_markdown(summary_table(pd.DataFrame(rows), "code"), "smoke").splitlines()
              if line.startswith("| point-maze")}
     assert "| 0.550 | [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
     assert "| 0.500 | - (one seed) | 0: 0.500 |" in lines["uniform"]
