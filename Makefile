@@ -5,8 +5,9 @@ PROFILE ?= code
 SEEDS ?= 0 1 2
 JOBS ?= 2
 RESULTS ?= results
+REPRODUCED ?= reproduced
 
-.PHONY: venv test figures study bench clean-venv
+.PHONY: venv test figures reproduce study bench clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -17,8 +18,15 @@ venv: $(VENV)/.installed
 test: venv
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
 
+# ends with a spot check: the first outer iteration of the cheapest stored run, recomputed from
+# its seed (its verdict is printed; a run stored on another kind of CPU may differ: docs/results.md)
 figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
+	-$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --cheapest 1 --until-iteration 1 --no-progress
+
+# every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one
+reproduce: venv
+	$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --out $(REPRODUCED)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

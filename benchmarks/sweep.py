@@ -4,7 +4,7 @@ Measures, in one run, the point-maze Goal GAN at the paper's per-iteration budge
 5 TRPO iterations of 20 000 steps, 300 GAN iterations, 10 000 on-policy replay states) for
 ``--iterations`` outer iterations:
     single - one run alone, in this process
-    sweep  - ``--seeds`` seeds through ``goalgan_core.sweep.run_sweep`` (one process per run,
+    sweep  - ``--seeds`` seeds through ``goalgan_core.study.sweep.run_sweep`` (one process per run,
              ``--jobs`` at a time)
 and prints the per-seed cost of the sweep relative to the single run, and the projected wall time
 of the paper budget (300 outer iterations) for 10 seeds at that cost.
@@ -34,7 +34,7 @@ from goalgan_core.threads import pin_blas
 from goalgan_core.experiment import Experiment, run_experiment
 from goalgan_core.rollouts import GoalSchedule, collect
 from goalgan_core.profiles import build_config
-from goalgan_core.sweep import RunSpec, run_sweep
+from goalgan_core.study.sweep import RunSpec, run_sweep
 
 PAPER_ITERATIONS = 300
 

@@ -17,8 +17,8 @@ def run_experiment(cfg, out_dir=None, task=None, callbacks=(), **kwargs):
 
 
 def load_runs(results_dir, scale=None, profile=None, finished_only=False):
-    """Every run of a results tree as one metrics table; see ``goalgan_core.results_tree.load_runs``."""
-    from goalgan_core.results_tree import load_runs as _load
+    """Every run of a results tree as one metrics table; see ``goalgan_core.study.results_tree.load_runs``."""
+    from goalgan_core.study.results_tree import load_runs as _load
 
     return _load(results_dir, scale, profile, finished_only)
 

@@ -95,9 +95,15 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--dim", type=int, default=None)
     conf.add_argument("--maze-file", default=None)
     conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    rep = sub.add_parser("reproduce", help="recompute a stored run from its config and seed and compare its metrics")
-    rep.add_argument("run_dir")
-    rep.add_argument("--out", default=None, help="where the recomputed run goes (default: a temporary directory)")
+    rep = sub.add_parser("reproduce", help="recompute stored runs from their config and seed and compare the metrics")
+    rep.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
+    rep.add_argument("--shipped", metavar="RESULTS", default=None,
+                     help="every run of this results tree (the runs the figures are drawn from), cheapest first")
+    rep.add_argument("--cheapest", type=int, default=None, metavar="N", help="with --shipped: only the N cheapest")
+    rep.add_argument("--until-iteration", type=int, default=None, metavar="K",
+                     help="compare the first K outer iterations only (a spot check)")
+    rep.add_argument("--out", default=None,
+                     help="where the recomputed runs go (default: temporary directories); one subfolder per run")
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
@@ -198,8 +204,8 @@ def _run(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from goalgan_core.figures import write_reports
-    from goalgan_core.study import load_study, point_mass_figures, point_mass_specs, run_study
+    from goalgan_core.study.figures import write_reports
+    from goalgan_core.study.pointmass import load_study, point_mass_figures, point_mass_specs, run_study
 
     specs = point_mass_specs(args.seeds, args.methods, args.dims)
     print(f"point-mass study: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.jobs} at a time")
@@ -214,7 +220,7 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from goalgan_core import sweep
+    from goalgan_core.study import sweep
 
     specs = sweep.expand_grid(args.envs, args.methods, sweep.parse_seeds(args.seeds), args.dims)
     overrides = _parse_overrides(args.overrides)
@@ -243,7 +249,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _figures(args: argparse.Namespace) -> int:
-    from goalgan_core.figures import run_figures
+    from goalgan_core.study.figures import run_figures
 
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs} must be >= 1")
@@ -278,11 +284,26 @@ def _config(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from goalgan_core.reproduce import reproduce
+    from pathlib import Path
 
-    verdict = reproduce(args.run_dir, args.out, progress=not args.no_progress)
-    print(f"{args.run_dir}: {verdict} (recomputed run: {verdict.out_dir})")
-    return 0 if verdict.first_difference is None else 1
+    from goalgan_core.study.reproduce import reproduce, shipped_runs
+
+    runs = [Path(d) for d in args.run_dirs]
+    if args.shipped:
+        runs += shipped_runs(args.shipped)[:args.cheapest]
+    if not runs:
+        raise ConfigError("name the run directories to reproduce, or --shipped RESULTS for every run of a results tree")
+    if args.until_iteration is not None and args.until_iteration < 0:
+        raise ConfigError(f"--until-iteration {args.until_iteration} must be >= 0")
+    differ = 0
+    for run in runs:
+        out = None if args.out is None else Path(args.out) / "_".join(run.resolve().parts[-5:])
+        verdict = reproduce(run, out, progress=not args.no_progress, until_iteration=args.until_iteration)
+        print(f"{run}: {verdict} (recomputed run: {verdict.out_dir})", flush=True)
+        differ += verdict.first_difference is not None
+    if len(runs) > 1:
+        print(f"reproduced {len(runs)} runs: {len(runs) - differ} identical, {differ} differ")
+    return 0 if differ == 0 else 1
 
 
 def _show(args: argparse.Namespace) -> int:

@@ -2,10 +2,11 @@
 
 Layout of a run directory::
 
-    config.json          fully resolved config + package versions + git revision
+    config.json          fully resolved config + package versions + git revision + machine
     metrics.parquet      one row per outer iteration (0 = before training)
     timing.parquet       wall-clock columns of those rows (kept apart so that the same config and
-                         seed give byte-identical results files on any machine or executor)
+                         seed give byte-identical results files on any executor, and on any
+                         machine whose CPU selects the same numerical kernels: ``machine``)
     goals/iter_0001.npz  goals trained on at iteration i, attempts, R̄, labels
     coverage/iter_0000.npz  test goals and per-goal success (the coverage map)
     checkpoints/policy_iter_0010.pt  policy weights every run.checkpoint_every iterations
@@ -16,11 +17,12 @@ leaves a half-written file. ``state.pt`` is written after the metrics row of its
 resume, metrics rows beyond the state's iteration (a crash between the two) are dropped and
 recomputed. Array files are
 zip archives with fixed member dates, so they too depend only on their contents. This module does
-not need torch except to save and load checkpoints.
+not need torch except to save and load checkpoints and to name torch's CPU kernels.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -79,6 +81,23 @@ def package_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
     return versions
+
+
+def machine() -> dict[str, str]:
+    """The CPU and the numerical kernels it selects: numpy's BLAS (OpenBLAS picks a kernel per CPU
+    family) and torch's vectorised code. Runs are bit-identical only where these match: the same
+    config and seed on another CPU can differ from outer iteration 0 (docs/results.md)."""
+    import torch
+    from threadpoolctl import threadpool_info
+
+    cpu = platform.processor() or platform.machine()
+    with contextlib.suppress(OSError):
+        cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if line.startswith("model name")), cpu)
+    blas = [f"{i.get('internal_api')} {i.get('architecture', '')}".strip() for i in threadpool_info()
+            if i.get("user_api") == "blas"]
+    return {"cpu": cpu, "blas": ", ".join(blas) or "unknown",
+            "torch_cpu_capability": str(torch.backends.cpu.get_cpu_capability())}
 
 
 def git_revision() -> str:
@@ -152,7 +171,8 @@ class RunStore:
             probe.unlink()
         except OSError as err:
             raise ResultsError(f"cannot write to {self.dir} ({err.strerror or err}); choose a writable --out") from None
-        manifest = {"config": cfg.to_dict(), "versions": package_versions(), "git_revision": git_revision()}
+        manifest = {"config": cfg.to_dict(), "versions": package_versions(), "git_revision": git_revision(),
+                    "machine": machine()}
         if task_object is not None:
             manifest["task_object"] = task_object
         atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())

@@ -213,7 +213,7 @@ def test_ant_maze_from_a_user_maze_file(tmp_path):
 def test_ant_panel_falls_back_to_the_model_geometry_without_opengl(ant_maze, monkeypatch):
     import matplotlib.pyplot as plt
 
-    from goalgan_core import plotting
+    from goalgan_core.study import plotting
     from goalgan_core.envs import ant
 
     def no_gl(*args, **kwargs):

@@ -127,4 +127,25 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
     rows[3]["coverage"] += 1e-12
     store.write_metrics(rows)
     assert main(["reproduce", str(run), "--no-progress"]) == 1
-    assert "differs from outer iteration 3 on (of 0-4): coverage" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "differs from outer iteration 3 on (of 0-4): coverage" in out and "on the same kind of machine" in out
+
+
+def test_spot_check_of_the_cheapest_shipped_run_prints_a_verdict(capsys, tmp_path):
+    """What `make figures` ends with, on the runs committed in results/: the first outer
+    iteration of the cheapest one recomputed from its seed. Bit for bit on the kind of CPU that
+    stored it; elsewhere the verdict names the iteration and both machines."""
+    import re
+
+    from goalgan_core.study.figures import repo_root
+    from goalgan_core.study.reproduce import shipped_runs
+
+    shipped = shipped_runs(repo_root() / "results")
+    assert shipped, "results/ holds no run"
+    code = main(["reproduce", "--shipped", str(repo_root() / "results"), "--cheapest", "1", "--until-iteration", "0",
+                 "--out", str(tmp_path), "--no-progress"])
+    out = capsys.readouterr().out
+    assert out.startswith(f"{shipped[0]}: ")
+    verdict = re.search(r": (identical: the metrics of outer iterations 0-0 match bit for bit|differs from outer "
+                        r"iteration 0 on \(of 0-0\): .*(stored on .* recomputed on|does not record its machine))", out)
+    assert verdict and code == (0 if verdict.group(1).startswith("identical") else 1)

@@ -96,7 +96,7 @@ def test_uniform_goals_cover_the_box():
 def test_every_method_of_the_registry_builds_a_generator_and_nothing_else_does():
     from goalgan_core.config import METHODS
     from goalgan_core.goals import GENERATORS
-    from goalgan_core.plotting import METHOD_COLOURS, METHOD_LABELS, METHOD_ORDER
+    from goalgan_core.study.plotting import METHOD_COLOURS, METHOD_LABELS, METHOD_ORDER
 
     assert set(GENERATORS) == set(METHODS) == set(METHOD_LABELS) == set(METHOD_COLOURS) == set(METHOD_ORDER)
     assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order

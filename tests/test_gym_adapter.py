@@ -12,7 +12,7 @@ import goalgan_core
 from goalgan_core.cli import main
 from goalgan_core.envs.gym_adapter import GymGoalTask
 from goalgan_core.errors import ConfigError
-from goalgan_core.figures import repo_root
+from goalgan_core.study.figures import repo_root
 from goalgan_core.tasks import register_task
 
 sys.path.insert(0, str(repo_root()))  # the examples/ of the checkout, as PYTHONPATH=. gives the CLI

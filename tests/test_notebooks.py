@@ -2,12 +2,13 @@
 (through ``goalgan figures`` and, as a person opening them would, with no injected parameters)."""
 
 import json
+import re
 
 import nbformat
 import pytest
 
 from goalgan_core.cli import main
-from goalgan_core.figures import FIGURES, repo_root
+from goalgan_core.study.figures import FIGURES, repo_root
 
 NOTEBOOKS = repo_root() / "notebooks"
 EXTRA_FIGURES = {"fig05_multipath_goals": ["supp11_multipath_gan_samples"]}
@@ -21,8 +22,16 @@ def test_every_figure_has_a_clean_parameterised_notebook():
         assert all(not c.outputs and c.execution_count is None for c in code), f"{name} has outputs"
         params = [c for c in code if "parameters" in c.metadata.get("tags", [])]
         assert len(params) == 1, f"{name} needs one cell tagged 'parameters'"
-        for key in ("scale", "seeds", "results_dir", "figure_dir"):
+        for key in ("scale", "figure_dir"):
             assert f"{key} =" in params[0].source, f"{name}: parameter {key} missing"
+        # every parameter it declares and every name its cells import is used by a later cell
+        declared = [line.split(" =")[0] for line in params[0].source.splitlines() if " = " in line]
+        imported = [n.strip().split(" as ")[-1] for c in code for line in c.source.splitlines()
+                    if line.startswith(("import ", "from ")) for n in line.split("import ", 1)[1].split(",")]
+        body = [c.source for c in code if c is not params[0]]
+        for word in declared + imported:
+            uses = sum(len(re.findall(rf"\b{re.escape(word.split('.')[0])}\b", src)) for src in body)
+            assert uses >= 2 if word in imported else uses >= 1, f"{name}: {word} is declared or imported but unused"
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +83,9 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
     others, through the tables kept beside the reports (no markdown is parsed back)."""
     import pandas as pd
 
-    from goalgan_core.figures import read_table, write_reports
-    from goalgan_core.study import run_study
-    from goalgan_core.sweep import RunSpec
+    from goalgan_core.study.figures import read_table, write_reports
+    from goalgan_core.study.pointmass import run_study
+    from goalgan_core.study.sweep import RunSpec
 
     figures = tmp_path / "figs"
     assert run_study([RunSpec("point-nd", "uniform", 0, 2)], "smoke", "code", tmp_path / "a") == []
@@ -100,7 +109,7 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
 
 
 def test_notebook_paths_resolve_from_the_repository_whatever_the_working_directory(monkeypatch, tmp_path):
-    from goalgan_core.figures import resolve
+    from goalgan_core.study.figures import resolve
 
     for var in ("GOALGAN_SCALE", "GOALGAN_RESULTS", "GOALGAN_FIGURES"):
         monkeypatch.delenv(var, raising=False)
@@ -119,8 +128,8 @@ def test_notebook_paths_resolve_from_the_repository_whatever_the_working_directo
 
 def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path):
     from goalgan_core.errors import GoalGANError
-    from goalgan_core.figures import runs
-    from goalgan_core.sweep import RunSpec
+    from goalgan_core.study.figures import runs
+    from goalgan_core.study.sweep import RunSpec
 
     specs = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "uniform", 1, 2)]
     with pytest.raises(GoalGANError, match=r"2 of 2 runs .* set compute = True .*projected [0-9.]+ (h|min) of one core") as err:

@@ -28,3 +28,23 @@ def test_torch_is_not_hard_pinned_in_pyproject_but_constrained_for_setup():
     assert torch_req and "==" not in torch_req[0]
     assert "torch==2.13.0" in (ROOT / "constraints.txt").read_text()
     assert "mujoco==4.0.1" in project["dependencies"]
+
+
+def test_the_core_library_never_imports_the_study_layer():
+    """goalgan_core's core (envs, learner, goals, experiment, run store, ...) is usable without the
+    study layer above it: no core module imports goalgan_core.study (the package facade
+    __init__ and the CLI sit above both)."""
+    import ast
+    from pathlib import Path
+
+    package = Path(__file__).parents[1] / "goalgan_core"
+    core = [p for p in package.rglob("*.py") if "study" not in p.relative_to(package).parts
+            and p.name != "cli.py" and p != package / "__init__.py"]
+    assert len(core) > 30
+    upward = []
+    for path in core:
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [f"{node.module}.{a.name}" for a in node.names] if isinstance(node, ast.ImportFrom) else []
+            upward += [f"{path.relative_to(package)}: {n}" for n in names if n.startswith("goalgan_core.study")]
+    assert not upward, upward

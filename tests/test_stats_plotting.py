@@ -2,7 +2,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from goalgan_core.stats import bootstrap_ci, iqm
+from goalgan_core.study.stats import bootstrap_ci, iqm
 
 
 def test_iqm_is_the_25_percent_trimmed_mean():
@@ -25,7 +25,7 @@ def test_coverage_figures_from_a_results_table(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from goalgan_core.study import point_mass_figures
+    from goalgan_core.study.pointmass import point_mass_figures
 
     rows = []
     for env, dim in (("point-maze", 2), ("point-nd", 3)):
@@ -50,7 +50,7 @@ def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_e
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from goalgan_core import plotting
+    from goalgan_core.study import plotting
 
     rows = [{"method": m, "seed": s, "dim": d, "coverage": 0.5}
             for m in ("uniform", "oracle-feasible", "gan-fit-all", "goal-gan") for s in (0, 1) for d in (2, 3)]
@@ -71,7 +71,7 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
 
     import matplotlib.pyplot as plt
 
-    from goalgan_core import figures
+    from goalgan_core.study import figures
 
     def draw():
         fig, ax = plt.subplots()

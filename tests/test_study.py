@@ -1,6 +1,6 @@
 """The study runner reuses finished runs and resumes interrupted ones."""
 
-from goalgan_core.study import RunSpec, load_study, run_dir, run_study
+from goalgan_core.study.pointmass import RunSpec, load_study, run_dir, run_study
 from goalgan_core.experiment import run_experiment
 from goalgan_core.profiles import build_config
 from goalgan_core.results import RunStore
@@ -22,7 +22,7 @@ def test_study_runs_reuses_and_resumes(tmp_path):
 
 
 def test_goal_snapshot_figure_from_a_real_run(tmp_path):
-    from goalgan_core.study import point_mass_figures
+    from goalgan_core.study.pointmass import point_mass_figures
 
     spec = RunSpec("point-maze", "goal-gan", 0)
     assert run_study([spec], "smoke", "supplement", tmp_path, jobs=1, log=lambda _: None) == []
@@ -34,7 +34,7 @@ def test_goal_snapshot_figure_from_a_real_run(tmp_path):
 
 
 def test_reproduction_report_from_real_runs(tmp_path):
-    from goalgan_core.reproduction import paper_curves, paper_targets, reproduction_markdown, reproduction_table
+    from goalgan_core.study.reproduction import paper_curves, paper_targets, reproduction_markdown, reproduction_table
 
     targets = paper_targets()
     assert {"N1", "N3", "N4", "N5", "A1", "F1", "S1"} <= set(targets["check"])
@@ -55,7 +55,7 @@ def test_reproduction_report_from_real_runs(tmp_path):
 def test_summary_gives_an_interval_only_from_two_or_more_seeds():
     import pandas as pd
 
-    from goalgan_core.study import summary_markdown, summary_table
+    from goalgan_core.study.pointmass import summary_markdown, summary_table
 
     rows = [{"task": "point-maze", "method": m, "seed": s, "outer_iteration": 3, "coverage": 0.5 + 0.1 * s,
              "wall_time_s": 10.0} for m, seeds in (("goal-gan", (0, 1)), ("uniform", (0,))) for s in seeds]

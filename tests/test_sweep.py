@@ -3,6 +3,7 @@ concurrent sweep on the same directory, reports a failing run, and gives the sam
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -14,8 +15,8 @@ import pytest
 from goalgan_core.cli import main
 from goalgan_core.errors import ConfigError
 from goalgan_core.results import BOOKKEEPING_FILES, RunStore
-from goalgan_core.study import run_dir
-from goalgan_core.sweep import budget_table, dry_run, expand_grid, parse_seeds, run_sweep
+from goalgan_core.study.pointmass import run_dir
+from goalgan_core.study.sweep import budget_table, dry_run, expand_grid, parse_seeds, run_sweep
 
 SCALE, PROFILE = "smoke", "code"
 GRID = expand_grid(["point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2])
@@ -146,7 +147,7 @@ def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
 
 def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
     ray = pytest.importorskip("ray")
-    from goalgan_core.sweep import ray_task_options
+    from goalgan_core.study.sweep import ray_task_options
     from goalgan_core.threads import THREADS_VAR
 
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
@@ -161,3 +162,18 @@ def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
         assert ray_task_options(1)["runtime_env"]["env_vars"]["PYTHONPATH"] == "/some/where"
     finally:
         ray.shutdown()
+
+
+def test_progress_lines_count_runs_and_project_the_time_left(reference, tmp_path):
+    """Two finished runs copied in, two to go: the status lines say k/4 done and the time left,
+    projected from the finished runs' measured seconds per iteration."""
+    import shutil
+
+    for spec in GRID[:2]:
+        shutil.copytree(run_dir(reference, SCALE, PROFILE, spec), run_dir(tmp_path, SCALE, PROFILE, spec))
+    lines = []
+    report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, log=lines.append, refresh=0.0)
+    assert len(report.skipped) == 2 and len(report.done) == 2
+    status = [line for line in lines if " running, " in line]
+    assert status and all(line.split(" done,")[0] in ("2/4", "3/4") for line in status)
+    assert all(re.search(r", about \d+ min left", line) for line in status)

@@ -17,8 +17,17 @@ def goid_labels(goals: np.ndarray, attempts: np.ndarray, successes: np.ndarray,
     attempts = np.asarray(attempts)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_return = np.where(attempts > 0, np.asarray(successes, dtype=np.float64) / np.maximum(attempts, 1), np.nan)
+    return label_returns(goals, attempts, mean_return, r_min, r_max, min_attempts)
+
+
+def label_returns(goals: np.ndarray, attempts: np.ndarray, mean_return: np.ndarray,
+                  r_min: float, r_max: float, min_attempts: int) -> GoalOutcomes:
+    """The labels of goals whose R̄^g is known (e.g. read back from a run's goal snapshots):
+    labelled when attempted at least ``min_attempts`` times, GOID when R_min <= R̄^g <= R_max."""
+    attempts, mean_return = np.asarray(attempts), np.asarray(mean_return, dtype=np.float64)
     labelled = attempts >= min_attempts
-    goid = labelled & (mean_return >= r_min) & (mean_return <= r_max)
+    with np.errstate(invalid="ignore"):
+        goid = labelled & (mean_return >= r_min) & (mean_return <= r_max)
     return GoalOutcomes(np.asarray(goals), attempts, mean_return, labelled, goid)
 
 

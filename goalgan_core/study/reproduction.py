@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from goalgan_core.stats import mean_and_interval
+from goalgan_core.study.stats import mean_and_interval
 
 def paper_targets() -> pd.DataFrame:
     """The acceptance table as a DataFrame (one row per check and dimension)."""
@@ -32,7 +32,7 @@ def paper_curves() -> pd.DataFrame:
 def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
     """Metrics of every finished run stored under ``<results>/<scale>/<profile>/`` with task, env,
     dim, method and seed columns (``results_tree.load_runs``)."""
-    from goalgan_core.results_tree import load_runs
+    from goalgan_core.study.results_tree import load_runs
 
     metrics = load_runs(results, scale, profile, finished_only=True)
     return metrics.drop(columns=["scale", "profile", "finished", "run_dir"]) if not metrics.empty else metrics

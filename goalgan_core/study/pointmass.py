@@ -16,7 +16,7 @@ from typing import Sequence
 import pandas as pd
 
 from goalgan_core.results import RunStore, atomic_write_bytes
-from goalgan_core.sweep import RunSpec, run_dir, run_sweep
+from goalgan_core.study.sweep import RunSpec, run_dir, run_sweep
 
 NDIM_DIMS = (2, 3, 4, 5, 6)
 
@@ -60,7 +60,7 @@ def point_mass_figures(metrics: pd.DataFrame, scale: str, profile: str, results:
     """Coverage curves of the two mazes and final coverage vs dimension of the N-dim point mass."""
     import matplotlib.pyplot as plt
 
-    from goalgan_core.plotting import CI_METHOD, plot_coverage_curves, plot_coverage_vs_dim
+    from goalgan_core.study.plotting import CI_METHOD, plot_coverage_curves, plot_coverage_vs_dim
 
     written = []
     titles = {"point-maze": "Point-mass U-maze", "multi-path-maze": "Multi-path point-mass maze"}
@@ -98,7 +98,8 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     the point-mass analogue of the paper's Ant Maze Figs. 3 and 4."""
     import matplotlib.pyplot as plt
 
-    from goalgan_core.plotting import goal_snapshot_grid, snapshot_iterations
+    from goalgan_core.study.plotting import goal_snapshot_grid, snapshot_iterations
+    from goalgan_core.study.snapshots import goal_snapshots
 
     runs = metrics[(metrics["env"] == env) & (metrics["method"] == "goal-gan")]
     seed = int(runs["seed"].min())
@@ -110,7 +111,7 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     if not (store.dir / "config.json").exists():
         return None
     iterations = snapshot_iterations(last)
-    fig = goal_snapshot_grid(store, iterations, f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)")
+    fig = goal_snapshot_grid(goal_snapshots(store, iterations), f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)")
     path = figures / f"goals_coverage_{env.replace('-', '_')}.png"
     sidecar = {"figure": "training goals (green high reward, blue GOID, red low reward, grey < 2 attempts) "
                "and per-goal success (jet 0-1, 3 rollouts each)", "scale": scale, "profile": profile,
@@ -126,7 +127,7 @@ SUMMARY_KEY = ["profile", "task", "method"]
 def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
     """Final coverage per task and method of one profile's runs: mean, 95% bootstrap CI,
     per-seed values and the mean wall time of a run (text cells, as SUMMARY.md shows them)."""
-    from goalgan_core.stats import mean_and_interval
+    from goalgan_core.study.stats import mean_and_interval
 
     rows = []
     last = metrics.loc[metrics.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]

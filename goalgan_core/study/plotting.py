@@ -15,7 +15,7 @@ import pandas as pd  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from goalgan_core.methods import METHOD_SPECS  # noqa: E402
-from goalgan_core.stats import bootstrap_ci  # noqa: E402
+from goalgan_core.study.stats import bootstrap_ci  # noqa: E402
 
 METHOD_COLOURS = {spec.name: spec.colour for spec in METHOD_SPECS}
 """One colour per method, the paper's where it has one (``goalgan_core.methods``)."""
@@ -122,12 +122,6 @@ def draw_ant_task(ax, task, goal=None, title: str | None = None) -> str:
     return how
 
 
-def goal_categories(mean_return: np.ndarray, labelled: np.ndarray, goid: np.ndarray, r_max: float) -> np.ndarray:
-    """'high' / 'goid' / 'low' / 'unlabelled' per goal, the paper's colour convention."""
-    cat = np.where(goid, "goid", np.where(mean_return > r_max, "high", "low"))
-    return np.where(labelled, cat, "unlabelled")
-
-
 def plot_goals(goals: np.ndarray, categories: np.ndarray, maze=None, ax=None, title: str | None = None):
     """Scatter of training goals coloured high reward (green), GOID (blue), low reward (red)."""
     ax = ax or plt.subplots(figsize=(4, 4))[1]
@@ -208,35 +202,22 @@ def unavailable_panel(ax, text: str) -> None:
         spine.set_linestyle(":")
 
 
-def goal_snapshot_grid(store, iterations: Sequence[int], title: str, gan_only: bool = False):
+def goal_snapshot_grid(snapshots, title: str, which: str = "training goals"):
     """Training goals (top row: green high reward, blue GOID, red low reward) and coverage maps
-    (bottom row) of one 2-D run (a ``results.RunStore``: a maze or Free Ant) at the given
-    iterations. ``gan_only`` keeps the generator's samples (the first ``goals.n_new_goals`` of each
-    list), not the replay's."""
-    from goalgan_core.tasks import make_task
-
-    cfg = store.read_config()
-    task = make_task(cfg.env, cfg.eval)
-    maze = task.maze
-    if maze is not None:
-        cell = maze.cell_size / cfg.eval.cell_resolution
-    else:  # a regular grid over the goal box (Free Ant): its spacing
-        goals = task.test_goals()
-        cell = float(np.min(np.diff(np.unique(goals[:, 0])))) if len(goals) > 1 else 1.0
+    (bottom row) of one 2-D run at some iterations, from ``figures.goal_snapshots`` (arrays per
+    iteration, the maze or the goal box, the coverage grid's spacing)."""
+    iterations = list(snapshots.goals)
     fig, axes = plt.subplots(2, len(iterations), figsize=(3.3 * len(iterations), 6.6), squeeze=False)
     for col, it in enumerate(iterations):
-        g = store.read_arrays("goals", it)
-        keep = slice(0, cfg.goals.n_new_goals) if gan_only else slice(None)
-        cats = goal_categories(g["mean_return"][keep], g["labelled"][keep], g["goid"][keep], cfg.goals.r_max)
-        which = "GAN samples" if gan_only else "training goals"
-        plot_goals(g["goals"][keep], cats, maze, ax=axes[0, col], title=f"Iteration {it}: {which}")
-        c = store.read_arrays("coverage", it)
-        plot_coverage_map(c["test_goals"], c["success_rate"], cell, maze, ax=axes[1, col],
-                          title=f"Iteration {it}: coverage = {c['success_rate'].mean():.2f}")
-        if maze is None:
+        goals, categories = snapshots.goals[it]
+        plot_goals(goals, categories, snapshots.maze, ax=axes[0, col], title=f"Iteration {it}: {which}")
+        test_goals, success = snapshots.coverage[it]
+        plot_coverage_map(test_goals, success, snapshots.cell, snapshots.maze, ax=axes[1, col],
+                          title=f"Iteration {it}: coverage = {success.mean():.2f}")
+        if snapshots.maze is None:
             for ax in axes[:, col]:
-                ax.set_xlim(task.goal_low[0], task.goal_high[0])
-                ax.set_ylim(task.goal_low[1], task.goal_high[1])
+                ax.set_xlim(snapshots.goal_low[0], snapshots.goal_high[0])
+                ax.set_ylim(snapshots.goal_low[1], snapshots.goal_high[1])
                 ax.set_aspect("equal")
     axes[0, 0].legend(loc="upper left", fontsize=6, markerscale=1.5)
     # the paper's heatmaps carry a 0-1 jet colour bar: success rate per test goal

@@ -21,8 +21,8 @@ import pandas as pd
 
 from goalgan_core.errors import ConfigError, GoalGANError
 from goalgan_core.results import atomic_write_bytes, git_revision
-from goalgan_core.study import load_study, run_study
-from goalgan_core.sweep import RunSpec, run_dir
+from goalgan_core.study.pointmass import load_study, run_study
+from goalgan_core.study.sweep import RunSpec, run_dir
 
 FIGURES: dict[str, str] = {
     "fig01_environments": "paper Fig. 1: the tasks",
@@ -63,7 +63,8 @@ def default_ant_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list
 
 
 def repo_root() -> Path:
-    return Path(__file__).resolve().parent.parent
+    """The checkout: goalgan_core/study/figures.py is three levels below it."""
+    return Path(__file__).resolve().parents[2]
 
 
 def default_seeds(scale: str, seeds: Optional[Sequence[int]] = None,
@@ -93,6 +94,17 @@ def resolve(scale: Optional[str] = None, results_dir: str | Path | None = None,
     return scale, _from_repo(results), _from_repo(Path(figure))
 
 
+def setup(scale: Optional[str], seeds: Optional[Sequence[int]], profile: str, results_dir: str | Path | None,
+          figure_dir: str | Path | None, seed_table: dict[str, list[int]] = DEFAULT_SEEDS
+          ) -> tuple[str, list[int], Path, Path]:
+    """A figure notebook's set-up from its parameters cell: the scale, the seeds (the scale's
+    entry of ``seed_table`` unless given) and the folders (``resolve``), printed once."""
+    scale, results_dir, figure_dir = resolve(scale, results_dir, figure_dir)
+    seeds = default_seeds(scale, seeds, seed_table)
+    print(f"scale={scale}, seeds={seeds}, profile={profile}, results {results_dir}, figures -> {figure_dir}")
+    return scale, seeds, results_dir, figure_dir
+
+
 def default_figure_dir(scale: str) -> Path:
     """``paper_figures`` for the default scale, ``paper_figures/<scale>`` for the others."""
     return Path("paper_figures") if scale == DEFAULT_SCALE else Path("paper_figures") / scale
@@ -113,7 +125,7 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
     cost; otherwise they are a one-line error saying how to compute them, unless ``unfinished``:
     then the runs are read as far as they got (``in_progress`` says which), and missing ones left
     out. A failed run raises."""
-    from goalgan_core.sweep import dry_run
+    from goalgan_core.study.sweep import dry_run
 
     table, seconds = dry_run(specs, scale, profile, results_dir)
     missing = int((table["state"] != "done").sum()) if len(table) else 0
@@ -141,7 +153,7 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
 
 def in_progress(metrics: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str) -> dict[str, str]:
     """'task/method/seed_s' -> 'K/N outer iterations' for each run of ``metrics`` not finished yet."""
-    from goalgan_core.sweep import config_of
+    from goalgan_core.study.sweep import config_of
 
     out = {}
     for spec in specs:
@@ -189,7 +201,7 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
 def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | Path, what: str,
             statistic: str | None = None, **extra) -> dict:
     """The JSON sidecar of a figure drawn from ``metrics`` (a ``runs()`` table)."""
-    from goalgan_core.plotting import CI_METHOD
+    from goalgan_core.study.plotting import CI_METHOD
 
     info = {"what": what, "scale": scale, "profile": profile, "statistic": statistic or CI_METHOD, **extra}
     if not metrics.empty:
@@ -228,6 +240,8 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
     figure_dir = Path(figure_dir if figure_dir is not None else repo_root() / default_figure_dir(scale)).resolve()
     figure_dir.mkdir(parents=True, exist_ok=True)
     failures = []
+    parameters = {"scale": scale, "results_dir": str(results_dir), "figure_dir": str(figure_dir), "jobs": jobs,
+                  "compute": compute, **({"unfinished": True} if unfinished else {})}
     for name in names:
         source = notebook_dir / f"{name}.ipynb"
         if not source.exists():
@@ -236,16 +250,21 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         try:
             with _kernel_stderr(log):
                     papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
-                                           parameters={"scale": scale, "results_dir": str(results_dir),
-                                                       "figure_dir": str(figure_dir), "jobs": jobs, "compute": compute,
-                                                       **({"unfinished": True} if unfinished else {})},
-                                           kernel_name="python3", progress_bar=False)
+                                           parameters=_declared(source, parameters), kernel_name="python3",
+                                           progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end
             failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
             log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+def _declared(notebook: Path, parameters: dict) -> dict:
+    """The parameters a notebook's parameters cell declares (papermill warns about others)."""
+    import papermill
+
+    return {k: v for k, v in parameters.items() if k in papermill.inspect_notebook(str(notebook))}
 
 
 @contextlib.contextmanager
@@ -278,8 +297,8 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     of every finished run at this scale, per profile), each rendered from its table, which is
     kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
     are kept from the existing tables instead of becoming 'no runs'."""
-    from goalgan_core.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
-    from goalgan_core.study import keep_other_rows, summary_markdown, summary_table
+    from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
+    from goalgan_core.study.pointmass import keep_other_rows, summary_markdown, summary_table
 
     report = reproduction_table(results_dir, scale)
     summaries = [summary_table(metrics, profile) for profile in ("code", "supplement")

@@ -33,7 +33,7 @@ from typing import Callable, Optional, Sequence
 import pandas as pd
 
 from goalgan_core.errors import ConfigError, ResultsError
-from goalgan_core.results import RunStore, atomic_write_bytes
+from goalgan_core.results import RunStore, atomic_write_bytes, machine
 from goalgan_core.threads import THREADS_VAR
 
 EXECUTORS = ("local", "ray")
@@ -181,7 +181,8 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
         cpu0, wall0 = time.process_time(), time.perf_counter()
         with open(out / "run.log", "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
             print(f"--- {time.strftime('%Y-%m-%d %H:%M:%S')} pid {os.getpid()} on {socket.gethostname()}: "
-                  f"{spec.task} {spec.method} seed {spec.seed} ({scale}, {profile})", flush=True)
+                  f"{spec.task} {spec.method} seed {spec.seed} ({scale}, {profile}) from outer iteration "
+                  f"{max(0, iterations_done(out))}; machine {json.dumps(machine(), sort_keys=True)}", flush=True)
             try:
                 metrics = run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration,
                                          until_iteration=until_iteration, deadline=deadline)
@@ -336,6 +337,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     running: dict = {}
     busy: list[tuple[float, RunSpec]] = []
     last_line = 0.0
+    per_itr = seconds_per_iteration(specs, scale, profile, root) if progress else {}
     try:
         while queue or running or busy:
             now = time.time()
@@ -354,7 +356,10 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 else:
                     running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
-                log(status_line(report, running.values(), busy, root, scale, profile))
+                left = list(queue) + list(running.values()) + [s for _, s in busy]
+                eta = sum(max(0, totals[s] - max(0, iterations_done(run_dir(Path(root), scale, profile, s)))) * per_itr[s]
+                          for s in left) / min(jobs, max(1, len(left)))
+                log(status_line(report, running.values(), busy, root, scale, profile, len(specs), eta))
                 last_line = time.time()
             if not running:
                 if busy:
@@ -399,8 +404,11 @@ def _last_coverage(root: str, scale: str, profile: str, spec: RunSpec) -> str:
     return f"{metrics['coverage'].iloc[-1]:.3f}" if not metrics.empty else "?"
 
 
-def status_line(report: SweepReport, running, busy, root: str, scale: str, profile: str) -> str:
-    """'3 done, 2 running, 1 waiting, 0 failed | task/method/seed itr 12/60 cov 0.41 | ...'."""
+def status_line(report: SweepReport, running, busy, root: str, scale: str, profile: str,
+                total: Optional[int] = None, eta_s: Optional[float] = None) -> str:
+    """'3/12 done, 2 running, 1 waiting for a lock, 0 failed, about 25 min left | task/method/seed
+    itr 12/60 cov 0.41 | ...' (the time left: ``dry_run``'s projection of what is not done,
+    spread over the jobs)."""
     parts = []
     for spec in running:
         path = run_dir(Path(root), scale, profile, spec) / ".progress.json"
@@ -409,9 +417,14 @@ def status_line(report: SweepReport, running, busy, root: str, scale: str, profi
             parts.append(f"{_name(spec)} itr {p['iteration']}/{p['total']} cov {p['coverage']:.2f}")
         except (FileNotFoundError, json.JSONDecodeError, KeyError):
             parts.append(f"{_name(spec)} starting")
-    head = (f"{len(report.done) + len(report.skipped)} done, {len(parts)} running, {len(busy)} waiting for a lock, "
-            f"{len(report.failed)} failed")
+    done = len(report.done) + len(report.skipped)
+    head = (f"{done}{'' if total is None else f'/{total}'} done, {len(parts)} running, {len(busy)} waiting for a lock, "
+            f"{len(report.failed)} failed" + ("" if eta_s is None else f", about {_minutes(eta_s)} left"))
     return " | ".join([head] + parts)
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 5400 else f"{max(1, round(seconds / 60))} min"
 
 
 # ---------------------------------------------------------------------- reports
@@ -444,26 +457,40 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
 
     Seconds per outer iteration come from finished runs of the same task and method in ``out``
     (their measured steps/s), else from the task's ``TaskSpec.seconds_per_iteration``."""
-    from goalgan_core.tasks import task_spec
-
-    measured: dict[tuple[str, str], float] = {}
+    measured = _measured_seconds(specs, scale, profile, out)
+    per_itr = seconds_per_iteration(specs, scale, profile, out, measured)
     rows = []
-    for spec in specs:
-        path = run_dir(Path(out), scale, profile, spec)
-        metrics = RunStore(path).read_metrics()
-        if not metrics.empty and "wall_time_s" in metrics and metrics["outer_iteration"].max() > 0:
-            last = metrics.iloc[-1]
-            measured.setdefault((spec.task, spec.method), last["wall_time_s"] / last["outer_iteration"])
     for spec in specs:
         total = config_of(spec, scale, profile, overrides).run.outer_iterations
         done = max(0, iterations_done(run_dir(Path(out), scale, profile, spec)))
-        per_itr = measured.get((spec.task, spec.method), task_spec(spec.env).seconds_per_iteration)
         state = "done" if done >= total else ("partial" if done > 0 else "new")
         rows.append({"run": _name(spec), "state": state, "iterations": f"{done}/{total}",
-                     "projected_s": max(0, total - done) * per_itr,
+                     "projected_s": max(0, total - done) * per_itr[spec],
                      "source": "measured here" if (spec.task, spec.method) in measured else "default table"})
     table = pd.DataFrame(rows)
     return table, float(table["projected_s"].sum()) if len(table) else 0.0
+
+
+def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], float]:
+    """Seconds per outer iteration of the runs of each (task, method) stored in ``out``."""
+    measured: dict[tuple[str, str], float] = {}
+    for spec in specs:
+        metrics = RunStore(run_dir(Path(out), scale, profile, spec)).read_metrics()
+        if not metrics.empty and "wall_time_s" in metrics and metrics["outer_iteration"].max() > 0:
+            last = metrics.iloc[-1]
+            measured.setdefault((spec.task, spec.method), last["wall_time_s"] / last["outer_iteration"])
+    return measured
+
+
+def seconds_per_iteration(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
+                          measured: Optional[dict[tuple[str, str], float]] = None) -> dict[RunSpec, float]:
+    """Each run's projected seconds per outer iteration: as measured on runs of its task and
+    method in ``out``, else its task's ``TaskSpec.seconds_per_iteration``."""
+    from goalgan_core.tasks import task_spec
+
+    measured = _measured_seconds(specs, scale, profile, out) if measured is None else measured
+    return {spec: measured.get((spec.task, spec.method), task_spec(spec.env).seconds_per_iteration)
+            for spec in specs}
 
 
 def print_table(frame: pd.DataFrame, file=sys.stdout) -> None:
