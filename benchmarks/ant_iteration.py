@@ -100,7 +100,8 @@ def instrument(exp, timers: Timers) -> None:
     experiment.collect = first_collect_noted
     import goalgan_core.evaluation as evaluation
 
-    evaluation.collect = timers.wrap("collect", evaluation.collect)
+    stepper = "run_episodes" if hasattr(evaluation, "run_episodes") else "collect"  # an older checkout: collect
+    setattr(evaluation, stepper, timers.wrap("collect", getattr(evaluation, stepper)))
     exp.policy_update = timers.wrap("trpo", exp.policy_update)
     exp.label = timers.wrap("gan", exp.label)
     exp.generator.update = timers.wrap("gan", exp.generator.update)

@@ -32,7 +32,7 @@ import torch
 from goalgan_core.threads import pin_blas
 from goalgan_core.config import EnvConfig
 from goalgan_core.profiles import build_config
-from goalgan_core.envs import make_task
+from goalgan_core.envs import builtin_task
 from goalgan_core.experiment import Experiment
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.rollouts import GoalSchedule, collect
@@ -41,7 +41,7 @@ HIDDEN = (64, 64)
 
 
 def collection_ours(n_episodes: int, n_slots: int) -> float:
-    task = make_task(EnvConfig(name="point-maze"))
+    task = builtin_task(EnvConfig(name="point-maze"))
     policy = GaussianMLPPolicy(task.obs_dim + task.goal_dim, task.action_dim, HIDDEN)
     rng = np.random.default_rng(0)
     goals = task.sample_feasible(n_episodes, rng)
@@ -99,7 +99,7 @@ def collection_gym_adapter(n_steps: int) -> float:
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    from examples.pointmaze_umaze import make_task as make_pointmaze
+    from examples.pointmaze_umaze import builtin_task as make_pointmaze
 
     task = make_pointmaze(EnvConfig(horizon=300, eval_horizon=300), None)
     policy = GaussianMLPPolicy(task.policy_input_dim, task.action_dim, HIDDEN)

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from goalgan_core.envs.base import GoalTask
-from goalgan_core.rollouts import Actor, FixedGoalOrder, collect, success_counts
+from goalgan_core.rollouts import Actor, FixedGoalOrder, run_episodes, success_counts
 
 
 class Coverage(NamedTuple):
@@ -26,8 +26,8 @@ def evaluate_coverage(task: GoalTask, act: Actor, rng: np.random.Generator, n_ro
                       test_goals: np.ndarray | None = None, max_slots: int = 4096) -> Coverage:
     goals = task.test_goals() if test_goals is None else np.asarray(test_goals, dtype=np.float64)
     order = np.repeat(np.arange(len(goals)), n_rollouts)
-    episodes = collect(task, act, goals, FixedGoalOrder(order), rng, budget=len(order), unit="episodes",
-                       horizon=task.eval_horizon, n_slots=min(len(order), max_slots), record=False)
+    episodes = run_episodes(task, act, goals, FixedGoalOrder(order), rng, n_episodes=len(order),
+                            horizon=task.eval_horizon, n_slots=min(len(order), max_slots))
     attempts, successes = success_counts(episodes, len(goals))
     rate = successes / np.maximum(attempts, 1)
     return Coverage(float(rate.mean()), goals, rate, int(episodes.length.sum()))

@@ -35,7 +35,8 @@ from goalgan_core.learner.baseline import LinearFeatureBaseline
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.learner.update import policy_update
 from goalgan_core.results import RunStore
-from goalgan_core.rollouts import Batch, Episodes, GoalSchedule, collect, pool_episodes, success_counts
+from goalgan_core.rollouts import (Batch, EpisodeRules, Episodes, GoalSchedule, collect, pool_episodes,
+                                   success_counts)
 from goalgan_core.seeding import derived_rng, seed_everything
 from goalgan_core.threads import one_blas_thread
 
@@ -126,7 +127,8 @@ class Experiment:
         for _ in range(cfg.trpo.inner_iterations):
             batch = collect(self.task, self.policy.numpy_actor(), goals, schedule, self.rng,
                             budget=cfg.trpo.batch_size, unit=cfg.trpo.batch_unit, n_slots=cfg.trpo.n_envs,
-                            dist_reward_weight=cfg.env.dist_reward_weight, overshoot=cfg.trpo.overshoot)
+                            rules=EpisodeRules(dist_reward_weight=cfg.env.dist_reward_weight),
+                            overshoot=cfg.trpo.overshoot)
             self.env_steps += batch.n_steps
             episodes.append(batch.episodes)
             updates.append(self.policy_update(batch))

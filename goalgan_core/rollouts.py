@@ -11,6 +11,7 @@ separates them).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
@@ -77,29 +78,58 @@ class FixedGoalOrder:
         return take
 
 
+@dataclass(frozen=True)
+class EpisodeRules:
+    """How episodes run beyond the task's own rules: the options some baselines need."""
+
+    dist_reward_weight: float = 0.0
+    """w > 0 adds -w * ||f(s) - g|| to every step's reward (Uniform Sampling with L2 loss)."""
+    goal_horizons: Optional[np.ndarray] = None
+    """A horizon per goal (self-play: Bob gets what Alice left of the budget)."""
+    stop: Optional[Callable[[np.ndarray], np.ndarray]] = None
+    """``stop(action)`` ends the episodes whose action asks to stop; only the first
+    ``task.action_dim`` action components reach the task (self-play: Alice's STOP action)."""
+    goal_success: bool = True
+    """False: reaching the goal never ends an episode (Alice has none)."""
+
+
+PLAIN = EpisodeRules()
+
+
 def collect(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[[int], np.ndarray],
             rng: np.random.Generator, *, budget: int, unit: str = "episodes", horizon: int | None = None,
-            n_slots: int = 128, record: bool = True, deterministic: bool = False,
-            dist_reward_weight: float = 0.0, goal_horizons: np.ndarray | None = None,
-            stop: Callable[[np.ndarray], np.ndarray] | None = None,
-            goal_success: bool = True, overshoot: str = "slots") -> Batch | Episodes:
-    """Run complete episodes until ``budget`` episodes (or at least ``budget`` steps) are done.
+            n_slots: int = 128, deterministic: bool = False, rules: EpisodeRules = PLAIN,
+            overshoot: str = "slots") -> Batch:
+    """A training batch: complete episodes until ``budget`` episodes (or at least ``budget``
+    steps) are done, every step recorded for the policy update.
 
-    ``record=False`` returns only the ``Episodes`` (evaluation). In 'steps' mode, with
-    ``overshoot='slots'`` a new episode starts while fewer than ``budget`` steps were taken, so
-    the batch may exceed the budget by the unfinished parts of the last episodes (at most one
-    per slot); with ``overshoot='episode'`` one starts only while the steps taken plus what the
-    running episodes may still take (their horizons) stay below the budget, so the batch holds
-    at least ``budget`` and fewer than ``budget + horizon`` steps, as rllab's sampler, which
-    runs whole episodes one after another until the budget is met.
-
-    Options used by some baselines: ``dist_reward_weight`` w adds -w * ||f(s) - g|| to every
-    step's reward (Uniform Sampling with L2 loss); ``goal_horizons`` gives each goal its own
-    horizon (self-play: Bob gets what Alice left of the budget); ``stop(action)`` ends the
-    episodes whose action asks to stop, and only the first ``task.action_dim`` action components
-    reach the task (self-play: Alice's STOP action); ``goal_success=False`` never ends an episode
-    on reaching its goal (Alice has none).
+    In 'steps' mode, with ``overshoot='slots'`` a new episode starts while fewer than ``budget``
+    steps were taken, so the batch may exceed the budget by the unfinished parts of the last
+    episodes (at most one per slot); with ``overshoot='episode'`` one starts only while the steps
+    taken plus what the running episodes may still take (their horizons) stay below the budget,
+    so the batch holds at least ``budget`` and fewer than ``budget + horizon`` steps, as rllab's
+    sampler, which runs whole episodes one after another until the budget is met.
     """
+    return _step_episodes(task, act, goals, next_goals, rng, budget, unit, horizon, n_slots, True, deterministic,
+                          rules, overshoot)
+
+
+def run_episodes(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[[int], np.ndarray],
+                 rng: np.random.Generator, *, n_episodes: int, horizon: int | None = None, n_slots: int = 128,
+                 deterministic: bool = False, rules: EpisodeRules = PLAIN) -> Episodes:
+    """``n_episodes`` complete episodes and their outcomes only, nothing recorded for learning:
+    coverage evaluation, a teacher's labelling rollouts, Bob's attempts."""
+    return _step_episodes(task, act, goals, next_goals, rng, n_episodes, "episodes", horizon, n_slots, False,
+                          deterministic, rules, "slots")
+
+
+def _step_episodes(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Callable[[int], np.ndarray],
+                   rng: np.random.Generator, budget: int, unit: str, horizon: int | None, n_slots: int,
+                   record: bool, deterministic: bool, rules: EpisodeRules, overshoot: str) -> Batch | Episodes:
+    """The stepping loop behind ``collect`` and ``run_episodes``: ``n_slots`` episodes side by
+    side, a slot restarting with the next goal when its episode ends."""
+    dist_reward_weight, goal_horizons, stop = rules.dist_reward_weight, rules.goal_horizons, rules.stop
+    goal_success = rules.goal_success
     horizon = horizon or task.horizon
     goals = np.asarray(goals, dtype=np.float64)
     if goal_horizons is not None:

@@ -11,7 +11,7 @@ from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.ant import INIT_QPOS, AntTask, build_spec, quat_to_matrix, wall_boxes
 from goalgan_core.envs.maps import U_MAZE
 from goalgan_core.envs.maze import parse_maze
-from goalgan_core.envs.registry import make_task
+from goalgan_core.envs.registry import builtin_task
 from goalgan_core.profiles import build_config
 from goalgan_core.tasks import check_env
 from goalgan_core.errors import ConfigError
@@ -20,12 +20,12 @@ from goalgan_core.results import RunStore
 
 @pytest.fixture(scope="module")
 def free_ant():
-    return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400))
+    return builtin_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400))
 
 
 @pytest.fixture(scope="module")
 def ant_maze():
-    return make_task(EnvConfig(name="ant-maze", horizon=500, eval_horizon=400))
+    return builtin_task(EnvConfig(name="ant-maze", horizon=500, eval_horizon=400))
 
 
 def test_model_matches_the_rllab_ant():
@@ -203,7 +203,7 @@ def test_ant_config_errors_are_one_line(tmp_path, capsys):
 def test_ant_maze_from_a_user_maze_file(tmp_path):
     path = tmp_path / "corridor.txt"
     path.write_text("cell_size = 3.0\n#####\n#S..#\n#####\n")
-    task = make_task(EnvConfig(name="ant-maze", maze_file=str(path), horizon=50, eval_horizon=50),
+    task = builtin_task(EnvConfig(name="ant-maze", maze_file=str(path), horizon=50, eval_horizon=50),
                      EvalConfig(cell_resolution=2))
     assert task.name == "ant-corridor"
     assert len(task.test_goals()) == 12 and task.is_feasible(np.array([[6.0, 0.0]]))[0]
@@ -269,7 +269,7 @@ def test_contact_forces_are_observed_on_request_and_leave_the_physics_alone(rng)
     feet = [touch.model.body(f"foot_{k}").id for k in range(1, 5)]
     assert (np.abs(forces[feet]).sum(axis=1) > 0).all()
     cfg = EnvConfig(name="ant-maze", contact_forces=True)
-    assert make_task(cfg).obs_dim == 131
+    assert builtin_task(cfg).obs_dim == 131
     with pytest.raises(ConfigError, match="contact_forces"):
         check_env(EnvConfig(name="point-maze", contact_forces=True))
     with pytest.raises(ConfigError, match="contact_forces"):

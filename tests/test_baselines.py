@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from goalgan_core.config import METHODS, SaggRiacConfig
-from goalgan_core.envs.registry import make_task
+from goalgan_core.envs.registry import builtin_task
 from goalgan_core.errors import ConfigError
 from goalgan_core.experiment import run_experiment
 from goalgan_core.goals.base import GoalOutcomes
@@ -17,7 +17,7 @@ from goalgan_core.goals.self_play import alice_rewards, bob_rewards, terminal_re
 from goalgan_core.config import GoalsConfig, OracleConfig
 from goalgan_core.profiles import build_config
 from goalgan_core.results import RunStore
-from goalgan_core.rollouts import Episodes, FixedGoalOrder, collect
+from goalgan_core.rollouts import EpisodeRules, Episodes, FixedGoalOrder, collect, run_episodes
 
 
 # ---------------------------------------------------------------- SAGG-RIAC
@@ -131,7 +131,7 @@ def test_self_play_rewards_known_answers():
 
 
 def test_alice_stop_action_goal_horizons_and_terminal_rewards():
-    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
 
     def stop_at_step_3(inputs, rng):
         return np.zeros((len(inputs), task.action_dim + 1))
@@ -143,13 +143,14 @@ def test_alice_stop_action_goal_horizons_and_terminal_rewards():
         return np.full(len(action), calls["n"] >= 3)
 
     batch = collect(task, stop_at_step_3, np.zeros((1, 2)), lambda k: np.zeros(k, dtype=np.int64),
-                    np.random.default_rng(0), budget=4, unit="episodes", n_slots=4, stop=stop, goal_success=False)
+                    np.random.default_rng(0), budget=4, unit="episodes", n_slots=4,
+                    rules=EpisodeRules(stop=stop, goal_success=False))
     assert list(batch.episodes.length) == [3, 3, 3, 3] and not batch.episodes.success.any()
     rewards = terminal_rewards(batch, np.array([1.0, 2.0, 3.0, 4.0]))
     assert rewards[2].tolist() == [1.0, 2.0, 3.0, 4.0] and rewards[:2].sum() == 0
     far = np.array([[3.0, 3.0], [-3.0, 3.0]])
-    eps = collect(task, lambda x, rng: np.zeros((len(x), 2)), far, FixedGoalOrder(np.array([0, 1])),
-                  np.random.default_rng(0), budget=2, unit="episodes", record=False, goal_horizons=np.array([7, 12]))
+    eps = run_episodes(task, lambda x, rng: np.zeros((len(x), 2)), far, FixedGoalOrder(np.array([0, 1])),
+                       np.random.default_rng(0), n_episodes=2, rules=EpisodeRules(goal_horizons=np.array([7, 12])))
     assert sorted(zip(eps.goal_index, eps.length)) == [(0, 7), (1, 12)]
 
 
@@ -190,7 +191,7 @@ class _ScriptedContext:
 
 
 def test_oracle_keeps_only_goid_goals():
-    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
     oracle = OracleGoals(OracleConfig(candidates=50, keep=30, max_rounds=10), r_min=0.1, r_max=0.9)
     oracle.bind(_ScriptedContext(task))
     goals = oracle.sample(np.random.default_rng(0))
@@ -200,10 +201,11 @@ def test_oracle_keeps_only_goid_goals():
 
 
 def test_l2_reward_values():
-    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
     goal = np.array([[3.0, 4.0]])  # the point mass starts at rest at the origin: 5 m away
     batch = collect(task, lambda x, rng: np.zeros((len(x), 2)), goal, lambda k: np.zeros(k, dtype=np.int64),
-                    np.random.default_rng(0), budget=1, unit="episodes", horizon=3, dist_reward_weight=0.5)
+                    np.random.default_rng(0), budget=1, unit="episodes", horizon=3,
+                    rules=EpisodeRules(dist_reward_weight=0.5))
     assert batch.rewards[:, 0] == pytest.approx([-2.5, -2.5, -2.5])
     plain = collect(task, lambda x, rng: np.zeros((len(x), 2)), goal, lambda k: np.zeros(k, dtype=np.int64),
                     np.random.default_rng(0), budget=1, unit="episodes", horizon=3)

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from goalgan_core.config import EnvConfig, TRPOConfig
-from goalgan_core.envs import make_task
+from goalgan_core.envs import builtin_task
 from goalgan_core.learner.baseline import LinearFeatureBaseline, linear_features
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.gae import gae_advantages
@@ -104,7 +104,7 @@ def test_trpo_step_improves_surrogate_within_kl_bound():
 
 def test_numpy_actor_matches_torch_mean():
     torch.manual_seed(1)
-    task = make_task(EnvConfig(name="point-maze"))  # observation: position and velocity (4), goal 2
+    task = builtin_task(EnvConfig(name="point-maze"))  # observation: position and velocity (4), goal 2
     policy = GaussianMLPPolicy(6, 2, (8, 8))
     x = np.random.default_rng(0).normal(size=(10, 6))
     with torch.no_grad():

@@ -54,7 +54,7 @@ def load_maze(env: EnvConfig) -> Maze:
     return load_maze_file(env.maze_file)
 
 
-def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
+def builtin_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
     """Build the built-in task an ``EnvConfig`` names (any task, user tasks included:
     ``goalgan_core.tasks.make_task``)."""
     if env.name not in BUILDERS:

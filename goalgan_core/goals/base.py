@@ -15,7 +15,7 @@ from typing import Callable, NamedTuple, Optional
 import numpy as np
 
 from goalgan_core.envs.base import GoalTask
-from goalgan_core.rollouts import Actor, Episodes, FixedGoalOrder, collect, success_counts
+from goalgan_core.rollouts import Actor, Episodes, FixedGoalOrder, run_episodes, success_counts
 
 
 class GoalOutcomes(NamedTuple):
@@ -56,8 +56,8 @@ class TeacherContext:
                           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(attempts, successes) per goal from ``n_rollouts`` new episodes each."""
         order = np.repeat(np.arange(len(goals)), n_rollouts)
-        eps = collect(self.task, self.actor(), goals, FixedGoalOrder(order), rng, budget=len(order),
-                      unit="episodes", n_slots=self.n_slots, record=False)
+        eps = run_episodes(self.task, self.actor(), goals, FixedGoalOrder(order), rng, n_episodes=len(order),
+                           n_slots=self.n_slots)
         self.steps += int(eps.length.sum())
         return success_counts(eps, len(goals))
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from goalgan_core.config import SelfPlayConfig, TRPOConfig
 from goalgan_core.goals.base import GoalGenerator, TeacherContext
-from goalgan_core.rollouts import Batch, FixedGoalOrder, collect
+from goalgan_core.rollouts import Batch, EpisodeRules, FixedGoalOrder, collect, run_episodes
 
 
 def alice_rewards(t_alice: np.ndarray, t_bob: np.ndarray, scale: float) -> np.ndarray:
@@ -65,12 +65,11 @@ class SelfPlayGoals(GoalGenerator):
         for _ in range(cfg.alice_iterations):
             batch = collect(task, self.alice.actor(), no_goal, lambda k: np.zeros(k, dtype=np.int64), rng,
                             budget=self.trpo.batch_size, unit=self.trpo.batch_unit, horizon=alice_horizon,
-                            n_slots=ctx.n_slots, stop=self._stop, goal_success=False)
+                            n_slots=ctx.n_slots, rules=EpisodeRules(stop=self._stop, goal_success=False))
             t_alice, points = batch.episodes.length, batch.episodes.final_achieved
             bob_horizon = np.maximum(cfg.min_bob_horizon, alice_horizon - t_alice)
-            bob = collect(task, ctx.actor(), points, FixedGoalOrder(np.arange(len(points))), rng,
-                          budget=len(points), unit="episodes", n_slots=ctx.n_slots, record=False,
-                          goal_horizons=bob_horizon)
+            bob = run_episodes(task, ctx.actor(), points, FixedGoalOrder(np.arange(len(points))), rng,
+                               n_episodes=len(points), n_slots=ctx.n_slots, rules=EpisodeRules(goal_horizons=bob_horizon))
             t_bob = np.empty(len(points))
             t_bob[bob.goal_index] = bob.length
             r_alice = alice_rewards(t_alice, t_bob, cfg.reward_scale)
