@@ -28,7 +28,6 @@ from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, resolve_key
 from goalgan_core.tasks import ANT_FAMILIES, BUILTIN_TASKS, FAMILIES, check_env, task_spec
 from goalgan_core.errors import ConfigError
 
-
 _SUPPLEMENT = {
     "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 5.0,
     "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
@@ -155,8 +154,6 @@ def profile_tables_markdown() -> str:
     """The profile tables as markdown, one per profile: a row per key any table sets, a column
     per family, each cell the value a task of that family gets (the field default where the
     table is silent)."""
-    from goalgan_core.config import ExperimentConfig
-
     defaults = {f"{section}.{key}": value for section, fields in ExperimentConfig().to_dict().items()
                 for key, value in fields.items()}
     families = [f for f in FAMILIES if f != "generic"]

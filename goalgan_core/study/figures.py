@@ -5,7 +5,7 @@ Notebooks hold plotting and narrative only. They get their runs from ``runs()`` 
 missing, otherwise read from the results tree, so a second execution only re-plots) and save with
 ``save()`` (PNG + PDF + a JSON sidecar naming runs, seeds, scale, profile, statistic and git
 revision). ``run_figures`` executes them, keeps each executed notebook beside its figure, and
-writes ``REPRODUCTION.md``.
+writes ``REPRODUCTION.md`` and ``SUMMARY.md``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ import pandas as pd
 from goalgan_core.errors import ConfigError, GoalGANError
 from goalgan_core.results import atomic_write_bytes, git_revision
 from goalgan_core.study.pointmass import load_study, run_study
-from goalgan_core.study.sweep import RunSpec, run_dir
+from goalgan_core.study.results_tree import run_paths
+from goalgan_core.study.sweep import RunSpec, duration, run_dir
 
 FIGURES: dict[str, str] = {
     "fig01_environments": "paper Fig. 1: the tasks",
@@ -110,10 +111,6 @@ def default_figure_dir(scale: str) -> Path:
     return Path("paper_figures") if scale == DEFAULT_SCALE else Path("paper_figures") / scale
 
 
-def _duration(seconds: float) -> str:
-    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{max(1, round(seconds / 60))} min"
-
-
 def _from_repo(path: Path) -> Path:
     return path if path.is_absolute() else repo_root() / path
 
@@ -141,10 +138,10 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
         raise GoalGANError(
             f"{missing} of {len(specs)} runs this figure needs are not finished in {results_dir} ({scale} scale, "
             f"{profile} profile; first {first}): set compute = True in the parameters cell to compute them "
-            f"(projected {_duration(seconds)} of one core here), or run 'make figures'")
+            f"(projected {duration(seconds)} of one core here), or run 'make figures'")
     if missing:
         log(f"computing {missing} of {len(specs)} runs ({scale} scale, {profile} profile): projected "
-            f"{_duration(seconds)} of one core, about {_duration(seconds / max(1, jobs))} with {jobs} jobs")
+            f"{duration(seconds)} of one core, about {duration(seconds / max(1, jobs))} with {jobs} jobs")
         failures = run_study(specs, scale, profile, Path(results_dir), jobs=jobs, log=log)
         if failures:
             raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
@@ -205,10 +202,8 @@ def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | 
 
     info = {"what": what, "scale": scale, "profile": profile, "statistic": statistic or CI_METHOD, **extra}
     if not metrics.empty:
-        table = metrics[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
         info["seeds"] = sorted(int(s) for s in metrics["seed"].unique())
-        root = _display_path(Path(results_dir))
-        info["runs"] = [str(root / scale / profile / r.task / r.method / f"seed_{r.seed}") for r in table.itertuples()]
+        info["runs"] = run_paths(metrics, _display_path(Path(results_dir)), scale, profile)
         info["outer_iterations"] = int(metrics["outer_iteration"].max())
     return info
 

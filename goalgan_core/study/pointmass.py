@@ -1,7 +1,6 @@
 """The point-mass study: many runs (env x method x seed) into one results tree, then figures.
 
-Results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/`` (a run directory each;
-``<task>`` is the env name, ``point-nd-<N>`` for the N-dim point mass). Finished runs are reused,
+Results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/`` (``results_tree``). Finished runs are reused,
 interrupted ones resumed, so ``make figures`` can be rerun cheaply and continues after a crash.
 Quick-look figures (``goalgan study``) land in ``study_figures/`` with JSON sidecars; the paper's
 figures come from the notebooks (``goalgan figures``, ``figures.py``).
@@ -16,6 +15,7 @@ from typing import Sequence
 import pandas as pd
 
 from goalgan_core.results import RunStore, atomic_write_bytes
+from goalgan_core.study.results_tree import run_paths
 from goalgan_core.study.sweep import RunSpec, run_dir, run_sweep
 
 NDIM_DIMS = (2, 3, 4, 5, 6)
@@ -169,9 +169,6 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
 
 
 def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:
-    runs = frame[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
     return {"figure": what, "scale": scale, "profile": profile, "statistic": ci,
             "seeds": sorted(int(s) for s in frame["seed"].unique()),
-            "runs": [str(Path(results) / scale / profile / r.task / r.method / f"seed_{r.seed}")
-                     for r in runs.itertuples()],
-            "outer_iterations": int(frame["outer_iteration"].max())}
+            "runs": run_paths(frame, results, scale, profile), "outer_iterations": int(frame["outer_iteration"].max())}

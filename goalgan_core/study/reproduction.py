@@ -114,7 +114,8 @@ def keep_measured(old: pd.DataFrame, new: pd.DataFrame, key: Sequence[str]) -> p
     earlier = old[old["measured"].astype(bool)].set_index(key)
     out = new.set_index(key).copy()
     carry = [k for k in out.index[~out["measured"].astype(bool)] if k in earlier.index]
-    out.loc[carry, earlier.columns] = earlier.loc[carry, out.columns.intersection(earlier.columns)].to_numpy()
+    columns = [c for c in out.columns if c in earlier.columns]
+    out.loc[carry, columns] = earlier.loc[carry, columns].to_numpy()
     return out.reset_index()[new.columns]
 
 

@@ -1,8 +1,10 @@
-"""The study's results tree, read back: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/``.
+"""The study's results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/``.
 
-``sweep.run_dir`` builds these paths; ``load_runs`` reads every run under a tree with the
-columns that name it and whether it is finished, so every loader agrees on what "finished"
-means (all of the config's outer iterations stored).
+The one place that knows the layout: ``run_path`` builds a run's directory (``sweep.run_dir``
+for a ``RunSpec``), ``run_paths`` the directories of a metrics table (the figures' sidecars),
+``load_runs`` reads every run under a tree with the columns that name it and whether it is
+finished, so every loader agrees on what "finished" means (all of the config's outer
+iterations stored).
 """
 
 from __future__ import annotations
@@ -13,6 +15,17 @@ from typing import Optional
 import pandas as pd
 
 from goalgan_core.results import RunStore
+
+
+def run_path(results: str | Path, scale: str, profile: str, task: str, method: str, seed: int) -> Path:
+    """The directory of one run (``task``: the env name, ``point-nd-<N>`` for the N-dim point mass)."""
+    return Path(results) / scale / profile / task / method / f"seed_{seed}"
+
+
+def run_paths(metrics: pd.DataFrame, results: str | Path, scale: str, profile: str) -> list[str]:
+    """The directories of the runs a metrics table (task, method, seed columns) holds, sorted."""
+    runs = metrics[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
+    return [str(run_path(results, scale, profile, r.task, r.method, int(r.seed))) for r in runs.itertuples()]
 
 
 def task_env_dim(task: str) -> tuple[str, int]:

@@ -34,6 +34,7 @@ import pandas as pd
 
 from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.results import RunStore, atomic_write_bytes, machine
+from goalgan_core.study.results_tree import run_path
 from goalgan_core.threads import THREADS_VAR
 
 EXECUTORS = ("local", "ray")
@@ -56,7 +57,8 @@ class RunSpec:
 
 
 def run_dir(results: Path, scale: str, profile: str, spec: RunSpec) -> Path:
-    return Path(results) / scale / profile / spec.task / spec.method / f"seed_{spec.seed}"
+    """The directory of a spec's run (``results_tree.run_path``)."""
+    return run_path(results, scale, profile, spec.task, spec.method, spec.seed)
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -419,12 +421,13 @@ def status_line(report: SweepReport, running, busy, root: str, scale: str, profi
             parts.append(f"{_name(spec)} starting")
     done = len(report.done) + len(report.skipped)
     head = (f"{done}{'' if total is None else f'/{total}'} done, {len(parts)} running, {len(busy)} waiting for a lock, "
-            f"{len(report.failed)} failed" + ("" if eta_s is None else f", about {_minutes(eta_s)} left"))
+            f"{len(report.failed)} failed" + ("" if eta_s is None else f", about {duration(eta_s)} left"))
     return " | ".join([head] + parts)
 
 
-def _minutes(seconds: float) -> str:
-    return f"{seconds / 3600:.1f} h" if seconds >= 5400 else f"{max(1, round(seconds / 60))} min"
+def duration(seconds: float) -> str:
+    """'25 min', '3.4 h'."""
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{max(1, round(seconds / 60))} min"
 
 
 # ---------------------------------------------------------------------- reports
