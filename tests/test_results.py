@@ -1,0 +1,90 @@
+"""The run store, directly: atomic writes, what config.json records, array and metrics round trips,
+and the one-line refusals that keep a run directory from being mixed up."""
+
+import json
+
+import numpy as np
+import pytest
+
+from goalgan_core.errors import ResultsError
+from goalgan_core.profiles import build_config
+from goalgan_core.results import RunStore, _atomic_via_tmp, atomic_write_bytes
+
+
+def test_an_interrupted_write_leaves_the_old_file_and_no_temporary_behind(tmp_path):
+    path = tmp_path / "f.bin"
+    atomic_write_bytes(path, b"old")
+
+    def crash(tmp):
+        with open(tmp, "wb") as handle:
+            handle.write(b"half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _atomic_via_tmp(path, crash)
+    assert path.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.bin"]
+
+
+def test_config_json_records_the_config_versions_revision_and_machine(tmp_path):
+    cfg = build_config("point-nd", dim=3, scale="smoke")
+    store = RunStore(tmp_path / "run")
+    stored, resuming = store.create(cfg, resume=False)
+    assert stored == cfg and not resuming
+    manifest = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert manifest["config"]["env"]["dim"] == 3 and store.read_config() == cfg
+    assert {"python", "numpy", "torch", "mujoco"} <= set(manifest["versions"])
+    assert manifest["git_revision"] and {"cpu", "blas", "torch_cpu_capability"} <= set(manifest["machine"])
+
+
+def test_a_run_directory_is_not_overwritten_or_resumed_with_another_config(tmp_path):
+    cfg = build_config("point-nd", dim=3, scale="smoke")
+    store = RunStore(tmp_path / "run")
+    store.create(cfg, resume=False)
+    with pytest.raises(ResultsError, match="already holds a run; pass --resume"):
+        RunStore(tmp_path / "run").create(cfg, resume=False)
+    other = build_config("point-nd", dim=3, scale="smoke", overrides={"trpo.max_kl": "0.02"})
+    with pytest.raises(ResultsError, match="different config") as err:
+        RunStore(tmp_path / "run").create(other, resume=True)
+    assert "trpo.max_kl" in str(err.value) and "\n" not in str(err.value)
+    # the same config resumes; with no state saved yet, from the beginning
+    assert RunStore(tmp_path / "run").create(cfg, resume=True) == (cfg, False)
+
+
+def test_arrays_round_trip_exactly_and_the_same_contents_give_the_same_bytes(tmp_path):
+    rng = np.random.default_rng(0)
+    arrays = {"goals": rng.normal(size=(7, 2)), "labelled": rng.random(7) > 0.5, "attempts": np.arange(7)}
+    a, b = RunStore(tmp_path / "a"), RunStore(tmp_path / "b")
+    a.write_arrays("goals", 3, **arrays)
+    b.write_arrays("goals", 3, **arrays)
+    back = a.read_arrays("goals", 3)
+    assert set(back) == set(arrays) and all(np.array_equal(back[k], arrays[k]) for k in arrays)
+    assert back["labelled"].dtype == bool
+    assert (tmp_path / "a/goals/iter_0003.npz").read_bytes() == (tmp_path / "b/goals/iter_0003.npz").read_bytes()
+    with pytest.raises(ResultsError, match="not found; this iteration was not recorded"):
+        a.read_arrays("goals", 4)
+
+
+def test_metrics_keep_wall_time_apart_and_join_it_back(tmp_path):
+    store = RunStore(tmp_path / "run")
+    rows = [{"outer_iteration": i, "coverage": 0.1 * i, "wall_time_s": 5.0 + i} for i in range(3)]
+    store.write_metrics(rows)
+    assert "wall_time_s" not in __import__("pandas").read_parquet(store.metrics_path)
+    back = store.read_metrics()
+    assert back["coverage"].tolist() == [0.0, 0.1, 0.2] and back["wall_time_s"].tolist() == [5.0, 6.0, 7.0]
+    rows[1]["wall_time_s"] = 99.0  # another machine's timing: the results file does not change
+    before = store.metrics_path.read_bytes()
+    store.write_metrics(rows)
+    assert store.metrics_path.read_bytes() == before
+
+
+def test_damaged_files_are_one_line_errors_that_say_what_to_do(tmp_path):
+    store = RunStore(tmp_path / "run")
+    store.create(build_config("point-nd", dim=2, scale="smoke"), resume=False)
+    store.write_metrics([{"outer_iteration": 0, "coverage": 0.5}])
+    store.metrics_path.write_bytes(b"not parquet")
+    with pytest.raises(ResultsError, match="is corrupt .*rerun with --resume"):
+        store.read_metrics()
+    (tmp_path / "run" / "config.json").write_text("{")
+    with pytest.raises(ResultsError, match="is corrupt \\(not valid JSON\\)"):
+        store.read_config()
