@@ -86,7 +86,7 @@ def package_versions() -> dict[str, str]:
 def machine() -> dict[str, str]:
     """The CPU and the numerical kernels it selects: numpy's BLAS (OpenBLAS picks a kernel per CPU
     family) and torch's vectorised code. Runs are bit-identical only where these match: the same
-    config and seed on another CPU can differ from outer iteration 0 (docs/results.md)."""
+    config and seed on another CPU can differ from outer iteration 0 (docs/figures.md)."""
     import torch
     from threadpoolctl import threadpool_info
 

@@ -69,7 +69,8 @@ class SelfPlayGoals(GoalGenerator):
             t_alice, points = batch.episodes.length, batch.episodes.final_achieved
             bob_horizon = np.maximum(cfg.min_bob_horizon, alice_horizon - t_alice)
             bob = run_episodes(task, ctx.actor(), points, FixedGoalOrder(np.arange(len(points))), rng,
-                               n_episodes=len(points), n_slots=ctx.n_slots, rules=EpisodeRules(goal_horizons=bob_horizon))
+                               n_episodes=len(points), n_slots=ctx.n_slots,
+                               rules=EpisodeRules(goal_horizons=bob_horizon))
             t_bob = np.empty(len(points))
             t_bob[bob.goal_index] = bob.length
             r_alice = alice_rewards(t_alice, t_bob, cfg.reward_scale)
