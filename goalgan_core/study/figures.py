@@ -293,13 +293,13 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
     are kept from the existing tables instead of becoming 'no runs'."""
     from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
-    from goalgan_core.study.pointmass import keep_other_rows, summary_markdown, summary_table
+    from goalgan_core.study.pointmass import SUMMARY_COLUMNS, SUMMARY_KEY, keep_other_rows, summary_markdown, summary_table
 
     report = reproduction_table(results_dir, scale)
     summaries = [summary_table(metrics, profile) for profile in ("code", "supplement")
                  if not (metrics := scan_runs(results_dir, scale, profile)).empty]
-    summary = pd.concat(summaries, ignore_index=True) if summaries else summary_table(pd.DataFrame(
-        columns=["task", "method", "seed", "outer_iteration", "coverage", "wall_time_s"]), "code")
+    summary = (pd.concat(summaries, ignore_index=True) if summaries
+               else pd.DataFrame(columns=SUMMARY_KEY + SUMMARY_COLUMNS))
     paths = {name: figure_dir / name for name in ("REPRODUCTION.md", "REPRODUCTION.csv", "SUMMARY.md", "SUMMARY.csv")}
     if merge and paths["REPRODUCTION.csv"].exists():
         report = keep_measured(read_table(paths["REPRODUCTION.csv"]), report, REPORT_KEY)

@@ -340,6 +340,10 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     busy: list[tuple[float, RunSpec]] = []
     last_line = 0.0
     per_itr = seconds_per_iteration(specs, scale, profile, root) if progress else {}
+    # iterations stored when the sweep starts: a waiting run's count changes only once it runs,
+    # a running one's is read from its progress file
+    done_at_start = ({s: max(0, iterations_done(run_dir(Path(root), scale, profile, s))) for s in specs}
+                     if progress else {})
     try:
         while queue or running or busy:
             now = time.time()
@@ -359,8 +363,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                     running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
                 left = list(queue) + list(running.values()) + [s for _, s in busy]
-                eta = sum(max(0, totals[s] - max(0, iterations_done(run_dir(Path(root), scale, profile, s)))) * per_itr[s]
-                          for s in left) / min(jobs, max(1, len(left)))
+                done_now = {**done_at_start, **{s: p["iteration"] for s in running.values()
+                                                if (p := _progress(root, scale, profile, s)) is not None}}
+                eta = sum(max(0, totals[s] - done_now[s]) * per_itr[s] for s in left) / min(jobs, max(1, len(left)))
                 log(status_line(report, running.values(), busy, root, scale, profile, len(specs), eta))
                 last_line = time.time()
             if not running:
@@ -406,6 +411,15 @@ def _last_coverage(root: str, scale: str, profile: str, spec: RunSpec) -> str:
     return f"{metrics['coverage'].iloc[-1]:.3f}" if not metrics.empty else "?"
 
 
+def _progress(root: str, scale: str, profile: str, spec: RunSpec) -> Optional[dict]:
+    """A running run's ``.progress.json`` (iteration, total, coverage), None before its first one."""
+    try:
+        p = json.loads((run_dir(Path(root), scale, profile, spec) / ".progress.json").read_text())
+        return p if {"iteration", "total", "coverage"} <= set(p) else None
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
 def status_line(report: SweepReport, running, busy, root: str, scale: str, profile: str,
                 total: Optional[int] = None, eta_s: Optional[float] = None) -> str:
     """'3/12 done, 2 running, 1 waiting for a lock, 0 failed, about 25 min left | task/method/seed
@@ -413,12 +427,9 @@ def status_line(report: SweepReport, running, busy, root: str, scale: str, profi
     spread over the jobs)."""
     parts = []
     for spec in running:
-        path = run_dir(Path(root), scale, profile, spec) / ".progress.json"
-        try:
-            p = json.loads(path.read_text())
-            parts.append(f"{_name(spec)} itr {p['iteration']}/{p['total']} cov {p['coverage']:.2f}")
-        except (FileNotFoundError, json.JSONDecodeError, KeyError):
-            parts.append(f"{_name(spec)} starting")
+        p = _progress(root, scale, profile, spec)
+        parts.append(f"{_name(spec)} starting" if p is None else
+                     f"{_name(spec)} itr {p['iteration']}/{p['total']} cov {p['coverage']:.2f}")
     done = len(report.done) + len(report.skipped)
     head = (f"{done}{'' if total is None else f'/{total}'} done, {len(parts)} running, {len(busy)} waiting for a lock, "
             f"{len(report.failed)} failed" + ("" if eta_s is None else f", about {duration(eta_s)} left"))
