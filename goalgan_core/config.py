@@ -177,6 +177,9 @@ class TRPOConfig(Section):
     mathematics, float32 sums in another order; results do not depend on the thread count)."""
 
 
+FIT_ALL_RULES = ("attempted", "attempted-goid-replay", "visited")
+
+
 @dataclass(frozen=True)
 class GoalsConfig(Section):
     """Goal generation: Goal GAN (paper §4, supplement A), labels, replay; shared by all generators."""
@@ -249,6 +252,12 @@ class GoalsConfig(Section):
     """Where the replay_on_policy states come from: 'trpo' (the last TRPO batch, whose goals are
     the curriculum's) or 'uniform' (new rollouts towards goals uniform over the goal box, as the
     authors' generate_initial_goals; teacher steps)."""
+    fit_all_rule: str = knob("attempted", one_of(*FIT_ALL_RULES))
+    """What GAN fit all (``--method gan-fit-all``) fits, every point labelled 1: 'attempted' (the
+    goals tried this iteration, all into the replay: the Free Ant launcher's GAN_all),
+    'attempted-goid-replay' (the same GAN targets, only the GOID goals into the replay), or
+    'visited' (as many states visited in the last TRPO batch as there are goals, into the replay
+    too: the pretraining's rule every iteration)."""
 
     def check(self) -> None:
         _check(self.r_min < self.r_max,

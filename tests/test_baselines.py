@@ -179,6 +179,25 @@ def test_gan_fit_all_labels_every_attempted_goal_and_replays_it():
     assert gen.replay_size == 2
 
 
+
+def test_gan_fit_all_rules_choose_what_the_replay_receives():
+    goals = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0]])
+    out = GoalOutcomes(goals, np.array([2, 2, 2]), np.array([0.5, 0.0, 1.0]), np.array([True, True, True]),
+                       np.array([True, False, False]))
+    visited = np.array([[2.0, 2.0], [4.0, 4.0], [6.0, 6.0], [8.0, 8.0]])
+
+    def replayed(rule):
+        cfg = GoalsConfig(gan_iterations=1, n_new_goals=2, n_old_goals=1, fit_all_rule=rule)
+        gen = GoalGANGenerator(np.zeros(2), np.full(2, 10.0), cfg, replay_radius=0.5, label_rule="all")
+        gen.update(out, visited, np.random.default_rng(0))
+        return {tuple(g) for g in gen.replay.sample(gen.replay_size, np.random.default_rng(0))}
+
+    assert replayed("attempted") == {tuple(g) for g in goals}
+    assert replayed("attempted-goid-replay") == {(1.0, 1.0)}  # only the one goal of intermediate difficulty
+    as_visited = replayed("visited")  # as many visited states as there were goals, none of the goals
+    assert len(as_visited) == 3 and as_visited <= {tuple(v) for v in visited}
+
+
 class _ScriptedContext:
     """Success probability = x-coordinate of the goal (clipped to [0, 1])."""
 

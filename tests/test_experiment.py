@@ -9,6 +9,7 @@ import pytest
 import goalgan_core
 from goalgan_core.profiles import build_config
 from goalgan_core.experiment import run_experiment
+from goalgan_core.errors import ResultsError
 from goalgan_core.results import RunStore
 
 VOLATILE = ["wall_time_s"]
@@ -158,6 +159,22 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
     batch = policy.act(np.stack([obs["observation"]] * 4), np.stack([obs["desired_goal"]] * 4))
     assert batch.shape == (4, *gym_env.action_space.shape)
 
+
+
+def test_a_run_kept_without_checkpoints_gives_its_last_policy_from_the_resume_state(tmp_path):
+    import shutil
+
+    cfg = build_config("point-nd", "uniform", seed=0, scale="smoke", dim=2, overrides={"run.outer_iterations": "2"})
+    run_experiment(cfg, tmp_path / "run")
+    obs, goal = np.full((5, 4), 0.3), np.full((5, 2), 1.0)
+    rng = np.random.default_rng(0)
+    obs[:, :2] += rng.standard_normal((5, 2))
+    from_checkpoint = goalgan_core.load_policy(tmp_path / "run").act(obs, goal)  # the checkpoint of iteration 2
+    shutil.rmtree(tmp_path / "run" / "checkpoints")  # as the stored runs of results/ are kept
+    assert np.array_equal(goalgan_core.load_policy(tmp_path / "run").act(obs, goal), from_checkpoint)
+    assert np.array_equal(goalgan_core.load_policy(tmp_path / "run", iteration=2).act(obs, goal), from_checkpoint)
+    with pytest.raises(ResultsError, match="no policy checkpoint for iteration 1 .state.pt holds iteration 2"):
+        goalgan_core.load_policy(tmp_path / "run", iteration=1)
 
 def test_pretraining_states_in_episode_order_follow_one_episode_at_a_time():
     from goalgan_core.experiment import Experiment

@@ -47,6 +47,9 @@ def test_reproduction_report_from_real_runs(tmp_path):
     final = load_study(specs, "smoke", "code", tmp_path).query("outer_iteration == 4")
     uniform = final[final["method"] == "uniform"]["coverage"].iloc[0]
     assert f"| {uniform:.2f} (seed 0 at iter 4) |" in rows["N4", "uniform", "2"]  # one seed: no interval
+    all_iterations = load_study(specs, "smoke", "code", tmp_path).query("method == 'uniform'")["coverage"]
+    assert len(all_iterations) == 5  # iterations 0-4: fewer than ten, so 'last 10' is the mean of all of them
+    assert f"(seed 0 at iter 4) | {all_iterations.mean():.2f} |" in rows["N4", "uniform", "2"]
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
     assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))

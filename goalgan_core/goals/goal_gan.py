@@ -135,8 +135,9 @@ class GoalGANGenerator(GoalGenerator):
     ``label_rule`` selects the variant (docs/methods.md):
 
     * ``goid`` (Goal GAN): y_g = GOID from the loop's labels; GOID goals enter the replay.
-    * ``all`` (GAN fit all): every attempted goal labelled 1 and put in the replay, so the GAN
-      fits everything tried and only the noise widens the set.
+    * ``all`` (GAN fit all): no GOID selection; what the GAN fits, every point labelled 1, is
+      ``goals.fit_all_rule``: the attempted goals (all into the replay, so only the noise widens
+      the set), the same with only GOID goals into the replay, or states the policy visited.
     * ``progress`` (Goal GAN progress, supplement C): the success probability of each goal is
       estimated from ``progress_rollouts`` new rollouts before and after the policy update;
       y_g = 1 when it changed by at least ``progress_threshold``. Those rollouts are teacher steps.
@@ -182,12 +183,21 @@ class GoalGANGenerator(GoalGenerator):
 
     def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
         logs: dict[str, float] = {}
-        goals, y = self.labels(outcomes, rng)
+        rule = self.cfg.fit_all_rule if self.label_rule == "all" else None
+        if rule == "visited":
+            n = min(len(outcomes.goals), len(visited))
+            goals = visited[np.sort(rng.choice(len(visited), size=n, replace=False))]
+            y = np.ones(n)
+        else:
+            goals, y = self.labels(outcomes, rng)
         if len(goals):
             d, g = self.gan.train(goals, y, self.cfg.gan_iterations, rng)
             logs.update({"goals/d_loss": d, "goals/g_loss": g})
         logs["goals/frac_positive"] = float(y.mean()) if len(y) else float("nan")
-        logs["goals/replay_added"] = self.replay.add(goals[y > 0])
+        if rule == "attempted-goid-replay":
+            logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.labelled & outcomes.goid])
+        else:
+            logs["goals/replay_added"] = self.replay.add(goals[y > 0])
         if self.cfg.replay_on_policy and len(visited):
             pick = rng.choice(len(visited), size=min(self.cfg.replay_on_policy, len(visited)), replace=False)
             logs["goals/replay_added"] += self.replay.add(visited[np.sort(pick)])

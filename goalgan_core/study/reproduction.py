@@ -38,22 +38,36 @@ def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
     return metrics.drop(columns=["scale", "profile", "finished", "run_dir"]) if not metrics.empty else metrics
 
 
-def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
-    """Our value for one target row: text for the table and the mean (None if not measurable)."""
+LAST = 10
+"""The low-noise estimator averages each seed's coverage over this many outer iterations."""
+
+
+def _last_mean(sub: pd.DataFrame, wanted: int) -> str:
+    """Mean over seeds of each seed's mean coverage over its last ``LAST`` stored iterations up to
+    ``wanted``: ten evaluations' worth of test rollouts per seed instead of one (the N-dim code
+    profile's 50 goals x 1 rollout has a binomial standard error near 0.07 on its own)."""
+    per_seed = [run[run["outer_iteration"] <= wanted].nlargest(LAST, "outer_iteration")["coverage"].mean()
+                for _, run in sub.groupby("seed")]
+    return f"{float(np.mean(per_seed)):.2f}"
+
+
+def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, str]:
+    """Our value for one target row: text for the table, the mean (None if not measurable) and
+    the low-noise mean of the last iterations ('' where the row has none)."""
     if row["method"] == "ordering" or pd.isna(row["target"]):
-        return "not computed by the report (compare the curves in fig02)", None
+        return "not computed by the report (compare the curves in fig02)", None, ""
     if metrics.empty:
-        return "no runs", None
+        return "no runs", None, ""
     sub = metrics[metrics["env"] == row["env"]]
     if row["method"] != "all":  # 'all': every method's runs (initial coverage)
         sub = sub[sub["method"] == row["method"]]
     if pd.notna(row["dim"]):
         sub = sub[sub["dim"] == int(row["dim"])]
     if sub.empty:
-        return "no runs", None
+        return "no runs", None, ""
     if row["check"] == "M1":  # every seed reaches coverage 1.0 at some iteration
         best = sub.groupby("seed")["coverage"].max()
-        return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)}", float(best.min())
+        return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)}", float(best.min()), ""
     if "|" in str(row["iteration"]):  # single-seed snapshots: the first seed at each iteration
         run = sub[sub["seed"] == sub["seed"].min()]
         parts = []
@@ -62,7 +76,7 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
             it = int(at["outer_iteration"].max())
             parts.append(f"{float(at.loc[at['outer_iteration'].idxmax(), 'coverage']):.2f}"
                          + ("" if it == wanted else f" (iter {it})"))
-        return f"seed {int(run['seed'].iloc[0])}: " + " / ".join(parts), None
+        return f"seed {int(run['seed'].iloc[0])}: " + " / ".join(parts), None, ""
     wanted = int(row["iteration"])
     finals = []
     for _, run in sub.groupby("seed"):
@@ -72,9 +86,10 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None]:
     values = np.array([c for _, c in finals])
     where = "" if at == wanted else f" at iter {at}"
     mean, interval = mean_and_interval(values, 2)
+    last = _last_mean(sub, wanted)
     if interval is None:
-        return f"{mean:.2f} (seed {int(sub['seed'].iloc[0])}{where})", mean
-    return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean
+        return f"{mean:.2f} (seed {int(sub['seed'].iloc[0])}{where})", mean, last
+    return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean, last
 
 
 REPORT_KEY = ["check", "N", "profile"]
@@ -83,8 +98,9 @@ REPORT_KEY = ["check", "N", "profile"]
 
 def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> pd.DataFrame:
     """One row per target and profile: the paper's columns (check, env, method, N, iteration,
-    paper, tol), then ours: the measured text, whether it is within tolerance (ok) and whether
-    the results tree held runs for it (measured)."""
+    paper, tol), then ours: the measured text, the low-noise mean of the last ``LAST``
+    iterations (last), whether the first is within tolerance (ok) and whether the results tree
+    held runs for it (measured)."""
     targets = paper_targets()
     runs = {p: scan_runs(results, scale, p) for p in profiles}
     rows = []
@@ -96,13 +112,13 @@ def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("su
                  "paper": str(row["target"] if isinstance(row["target"], str) else row["what"]).replace("|", " / "),
                  "tol": "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"}
         for p in profiles:
-            text, mean = _measure(runs[p], row)
+            text, mean, last = _measure(runs[p], row)
             ok = "-"
             if mean is not None and simple and pd.notna(row["tolerance"]):
                 ok = "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
             elif mean is not None and row["check"] == "M1":
                 ok = "yes" if mean >= 1.0 else "no"
-            rows.append({**paper, "profile": p, "ours": text, "ok": ok, "measured": text != "no runs"})
+            rows.append({**paper, "profile": p, "ours": text, "last": last, "ok": ok, "measured": text != "no runs"})
     return pd.DataFrame(rows)
 
 
@@ -122,22 +138,28 @@ def keep_measured(old: pd.DataFrame, new: pd.DataFrame, key: Sequence[str]) -> p
 def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
     """The report: one line per target, our value and 'ok?' per profile (``reproduction_table``)."""
     profiles = list(dict.fromkeys(table["profile"]))
-    head = " | ".join(f"ours, {p} profile | ok?" for p in profiles)
+    head = " | ".join(f"ours, {p} profile | last {LAST} | ok?" for p in profiles)
     lines = [f"# Reproduction report ({scale} scale)", "",
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
              "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
              "bootstrap CI, 2000 resamples; one seed: its value] at the paper's iteration, or at the last "
-             "iteration the runs reached (marked). 'ok?' = within the tolerance of the target; a shorter budget "
-             "than the paper's is the usual reason for 'no'.", "",
+             "iteration the runs reached (marked). 'last " f"{LAST}'" " = the mean over seeds of each seed's mean "
+             f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "
+             "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = the first value "
+             "within the tolerance of the target; a shorter budget than the paper's is the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
-             "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- |" * len(profiles)]
+             "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- | --- |" * len(profiles)]
     paper_columns = ["check", "env", "method", "N", "iteration", "paper", "tol"]
     for _, target in table.groupby(["check", "N"], sort=False):
         by_profile = target.set_index("profile")
         first = target.iloc[0]
         cells = [str(first[c]) for c in paper_columns]
         for p in profiles:
-            cells += [str(by_profile.loc[p, "ours"]), str(by_profile.loc[p, "ok"])] if p in by_profile.index \
-                else ["no runs", "-"]
+            if p in by_profile.index:
+                last = by_profile.loc[p].get("last", "")
+                cells += [str(by_profile.loc[p, "ours"]), str(last) if isinstance(last, str) and last else "-",
+                          str(by_profile.loc[p, "ok"])]
+            else:
+                cells += ["no runs", "-", "-"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
