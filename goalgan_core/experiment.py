@@ -281,8 +281,10 @@ def _save_iteration(store: RunStore, exp: Experiment, rows: list[dict[str, Any]]
         store.write_arrays("goals", i, **exp.last_goals)
     if exp.last_teacher and not first:
         store.write_arrays("teacher", i, **exp.last_teacher)
+    policy = exp.policy_checkpoint()
     if first or i % exp.cfg.run.checkpoint_every == 0 or i == exp.cfg.run.outer_iterations:
-        store.save_torch(store.dir / "checkpoints" / f"policy_iter_{i:04d}.pt", exp.policy_checkpoint())
+        store.save_torch(store.dir / "checkpoints" / f"policy_iter_{i:04d}.pt", policy)
+    store.save_torch(store.policy_path, policy)  # the latest policy: what a stored run keeps of it
     # metrics before state: a crash in between leaves a metrics row past the state, which the
     # resume drops and recomputes (the other order would lose the row)
     store.write_metrics(rows)

@@ -10,6 +10,7 @@ Layout of a run directory::
     goals/iter_0001.npz  goals trained on at iteration i, attempts, R̄, labels
     coverage/iter_0000.npz  test goals and per-goal success (the coverage map)
     checkpoints/policy_iter_0010.pt  policy weights every run.checkpoint_every iterations
+    policy.pt            the policy of the last stored iteration (small; kept where checkpoints are not)
     state.pt             everything needed to resume after the last finished iteration
 
 Every file is written to a temporary name and renamed into place, so an interrupted run never
@@ -252,6 +253,10 @@ class RunStore:
     @property
     def state_path(self) -> Path:
         return self.dir / "state.pt"
+
+    @property
+    def policy_path(self) -> Path:
+        return self.dir / "policy.pt"
 
     def save_torch(self, path: Path, obj: Any) -> None:
         import io

@@ -161,7 +161,7 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
 
 
 
-def test_a_run_kept_without_checkpoints_gives_its_last_policy_from_the_resume_state(tmp_path):
+def test_a_run_kept_without_checkpoints_gives_its_last_policy(tmp_path):
     import shutil
 
     cfg = build_config("point-nd", "uniform", seed=0, scale="smoke", dim=2, overrides={"run.outer_iterations": "2"})
@@ -173,7 +173,7 @@ def test_a_run_kept_without_checkpoints_gives_its_last_policy_from_the_resume_st
     shutil.rmtree(tmp_path / "run" / "checkpoints")  # as the stored runs of results/ are kept
     assert np.array_equal(goalgan_core.load_policy(tmp_path / "run").act(obs, goal), from_checkpoint)
     assert np.array_equal(goalgan_core.load_policy(tmp_path / "run", iteration=2).act(obs, goal), from_checkpoint)
-    with pytest.raises(ResultsError, match="no policy checkpoint for iteration 1 .state.pt holds iteration 2"):
+    with pytest.raises(ResultsError, match="no policy checkpoint for iteration 1"):
         goalgan_core.load_policy(tmp_path / "run", iteration=1)
 
 def test_pretraining_states_in_episode_order_follow_one_episode_at_a_time():

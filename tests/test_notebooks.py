@@ -59,6 +59,36 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
     assert "code profile" in (out / "SUMMARY.md").read_text()
 
 
+def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figures, tmp_path):
+    """What .gitignore keeps of a quick-scale run (docs/figures.md), applied to the smoke tree by
+    git itself, is enough to redraw every figure and report from it, pixel for pixel."""
+    import shutil
+    import subprocess
+
+    _, root = smoke_figures
+    source = root / "results"
+    files = sorted(p for p in source.rglob("*") if p.is_file())
+    as_quick = ["results/quick/" + str(p.relative_to(source / "smoke")) for p in files]  # the rules are the quick tree's
+    asked = subprocess.run(["git", "check-ignore", "--no-index", "--stdin"], input="\n".join(as_quick), text=True,
+                           capture_output=True, cwd=repo_root())
+    assert asked.returncode in (0, 1), asked.stderr
+    ignored = set(asked.stdout.splitlines())
+    kept = [p for p, q in zip(files, as_quick) if q not in ignored]
+    assert any(p.name == "state.pt" for p in files) and not any(p.name == "state.pt" for p in kept)
+    assert any(p.name == "policy.pt" for p in kept) and not any("checkpoints" in p.parts for p in kept)
+    compact = tmp_path / "results"
+    for p in kept:
+        (compact / p.relative_to(source)).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(p, compact / p.relative_to(source))
+    assert sum(p.stat().st_size for p in kept) < 0.5 * sum(p.stat().st_size for p in files)
+    out = tmp_path / "out"
+    assert main(["figures", "--scale", "smoke", "--no-compute", "--results", str(compact), "--figures", str(out)]) == 0
+    for name in FIGURES:
+        for fig in [name] + EXTRA_FIGURES.get(name, []):
+            assert (out / f"{fig}.png").read_bytes() == (root / "out" / f"{fig}.png").read_bytes(), fig
+    for report in ("REPRODUCTION.csv", "SUMMARY.csv"):
+        assert (out / report).read_text() == (root / "out" / report).read_text()
+
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
     import papermill
 

@@ -15,7 +15,7 @@ cell_size = 2.0
 """
 
 MULTI_PATH_MAZE = """\
-; Multi-path maze: paper §5.2; our layout, the paper's was not recovered (the paper's layout was not recovered).
+; Multi-path maze of paper §5.2, in our own layout: the paper's was not recovered.
 ; Every free cell is reachable from the start along at least two routes.
 cell_size = 2.0
 #######
