@@ -143,10 +143,11 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
              "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
              "bootstrap CI, 2000 resamples; one seed: its value] at the paper's iteration, or at the last "
-             "iteration the runs reached (marked). 'last " f"{LAST}'" " = the mean over seeds of each seed's mean "
+             f"iteration the runs reached (marked). 'last {LAST}' = the mean over seeds of each seed's mean "
              f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "
-             "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = the first value "
-             "within the tolerance of the target; a shorter budget than the paper's is the usual reason for 'no'.", "",
+             "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = "
+             "the first value within the tolerance of the target; a shorter budget than the paper's is the usual "
+             "reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- | --- |" * len(profiles)]
     paper_columns = ["check", "env", "method", "N", "iteration", "paper", "tol"]
