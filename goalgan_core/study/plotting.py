@@ -42,7 +42,7 @@ def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, m
         keep = ~np.isnan(scores).any(axis=0)
         mean, lo, hi = bootstrap_ci(scores[:, keep])
         colour = METHOD_COLOURS.get(method)
-        label = METHOD_LABELS.get(method, method) + (f" ({scores.shape[0]} seeds)" if label_seeds else "")
+        label = METHOD_LABELS.get(method, method) + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
         ax.plot(x[keep], mean, color=colour, marker=marker, label=label)
         ax.fill_between(x[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
 
