@@ -179,7 +179,6 @@ def test_gan_fit_all_labels_every_attempted_goal_and_replays_it():
     assert gen.replay_size == 2
 
 
-
 def test_gan_fit_all_rules_choose_what_the_replay_receives():
     goals = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0]])
     out = GoalOutcomes(goals, np.array([2, 2, 2]), np.array([0.5, 0.0, 1.0]), np.array([True, True, True]),

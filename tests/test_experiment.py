@@ -160,7 +160,6 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
     assert batch.shape == (4, *gym_env.action_space.shape)
 
 
-
 def test_a_run_kept_without_checkpoints_gives_its_last_policy(tmp_path):
     import shutil
 
@@ -175,6 +174,7 @@ def test_a_run_kept_without_checkpoints_gives_its_last_policy(tmp_path):
     assert np.array_equal(goalgan_core.load_policy(tmp_path / "run", iteration=2).act(obs, goal), from_checkpoint)
     with pytest.raises(ResultsError, match="no policy checkpoint for iteration 1"):
         goalgan_core.load_policy(tmp_path / "run", iteration=1)
+
 
 def test_pretraining_states_in_episode_order_follow_one_episode_at_a_time():
     from goalgan_core.experiment import Experiment

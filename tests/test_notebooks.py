@@ -89,6 +89,7 @@ def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figure
     for report in ("REPRODUCTION.csv", "SUMMARY.csv"):
         assert (out / report).read_text() == (root / "out" / report).read_text()
 
+
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
     import papermill
 
