@@ -195,7 +195,7 @@ class GoalGANGenerator(GoalGenerator):
             logs.update({"goals/d_loss": d, "goals/g_loss": g})
         logs["goals/frac_positive"] = float(y.mean()) if len(y) else float("nan")
         if rule == "attempted-goid-replay":
-            logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.labelled & outcomes.goid])
+            logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.goid])  # goid is False where unlabelled
         else:
             logs["goals/replay_added"] = self.replay.add(goals[y > 0])
         if self.cfg.replay_on_policy and len(visited):
