@@ -11,8 +11,11 @@ prints them, ``goalgan config --profiles``):
 * ``code``: the values of the authors' code (rllab-curriculum): per environment, e.g. point maze
   policy 64-64 with fixed std, gamma 0.99 / lambda 1, 20 000 steps per TRPO iteration, generator
   256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
-  radius 0.3, on-policy states into the replay, c=1; N-dim: 200-step episodes, 2 m/s^2, labels from
-  3 new rollouts.
+  radius 0.3, on-policy states into the replay, c=1, 200-step training episodes (the U-maze
+  launcher's; test episodes 400); N-dim: 200-step episodes, 2 m/s^2, labels from 3 new rollouts,
+  goals normalised for the GAN by the box's half-width, 50 fresh test goals per evaluation.
+  Where the authors' history or launchers leave a value open, the choice is measured
+  (docs/fidelity.md).
 
 Three *scales* set only budgets: ``smoke`` (seconds, CI), ``quick`` (minutes on a laptop core;
 the paper's budget for the N-dim point mass and the multi-path maze, ``PAPER_BUDGET_AT_QUICK``),
@@ -82,14 +85,15 @@ PROFILE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
         "free-ant": {**_ANT_SUPPLEMENT, "goals.replay_on_policy": 0},
     },
     "code": {
-        "maze": {**_CODE, "env.horizon": 400, "env.eval_horizon": 400, "env.accel_max": 4.8,
+        "maze": {**_CODE, "env.horizon": 200, "env.eval_horizon": 400, "env.accel_max": 4.8,
                  "policy.hidden_sizes": (64, 64), "policy.learn_std": False,
                  "goals.gan_iterations": 300, "goals.pretrain_iterations": 300,
                  "goals.replay_on_policy": 10000, "goals.label_source": "trpo", "eval.n_rollouts": 3},
         "point-nd": {**_CODE, "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
                      "policy.hidden_sizes": (32, 32), "policy.learn_std": True, "trpo.gamma": 0.995,
                      "goals.gan_iterations": 100, "goals.pretrain_iterations": 30, "goals.replay_on_policy": 0,
-                     "goals.label_source": "rollouts", "eval.n_goals": 50, "eval.n_rollouts": 1},
+                     "goals.label_source": "rollouts", "goals.gan_scale": "r",
+                     "eval.n_goals": 50, "eval.n_rollouts": 1, "eval.fresh_goals": True},
         "ant-maze": {**_ANT_CODE, "goals.goal_noise": 0.5, "goals.replay_on_policy": 10000},
         "free-ant": {**_ANT_CODE, "goals.goal_noise": 0.3, "goals.replay_on_policy": 0},
     },
@@ -135,9 +139,19 @@ SAGG_RIAC_TABLES: dict[str, dict[str, dict[str, Any]]] = {
 profile, the authors' launchers' in ``code``; per profile, the N-dim row and every other task."""
 
 
+BASELINE_TABLES: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
+    "supplement": {},
+    "code": {"point-nd": {"uniform": {"policy.learn_std": False}, "oracle-feasible": {"policy.learn_std": False}}},
+}
+"""Where a baseline's launcher differs from Goal GAN's, per profile and task family: the authors'
+N-dim uniform and feasible-uniform runs (point_nd/goal_point_nd_trpo.py) fix the policy std,
+their Goal GAN launcher learns it (docs/fidelity.md, item 5)."""
+
+
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
     """Values a method implies (``METHOD_SWITCHES``) and its settings under a profile."""
     values = dict(METHOD_SWITCHES.get(method, {}))
+    values.update(BASELINE_TABLES[profile].get(task_spec(env).family, {}).get(method, {}))
     if method == "sagg-riac":
         rows = SAGG_RIAC_TABLES[profile]
         values.update(rows.get(task_spec(env).family, rows["other"]))

@@ -20,12 +20,12 @@ SUPPLEMENT_STATES = {
 """What the paper's supplement states (sections in the comments), for every built-in task."""
 
 CODE_LAUNCHERS = {
-    "point-maze": {"trpo.batch_size": 20000, "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0, "env.horizon": 400,
+    "point-maze": {"trpo.batch_size": 20000, "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0, "env.horizon": 200,
                    "goals.goal_noise": 0.5, "goals.replay_on_policy": 10000, "goals.gan_iterations": 300,
                    "policy.hidden_sizes": (64, 64), "policy.learn_std": False},   # maze/maze_gan.py
     "point-nd": {"env.horizon": 200, "trpo.gamma": 0.995, "goals.pretrain_iterations": 30,
-                 "goals.gan_iterations": 100, "goals.label_source": "rollouts",
-                 "run.outer_iterations": 100},                                     # point_nd/goal_point_nd_gan.py
+                 "goals.gan_iterations": 100, "goals.label_source": "rollouts", "run.outer_iterations": 100,
+                 "eval.n_goals": 50, "eval.n_rollouts": 1, "eval.fresh_goals": True},                                     # point_nd/goal_point_nd_gan.py
     "free-ant": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.3,
                  "goals.gan_iterations": 250, "goals.replay_on_policy": 0},        # goal_ant/ant_gan.py
     "ant-maze": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.5,
@@ -51,6 +51,15 @@ def test_supplement_profile_is_the_default_and_gives_what_the_supplement_states(
 def test_code_profile_gives_the_authors_launcher_values(env):
     cfg = build_config(env, profile="code", scale="paper", **({"dim": 4} if env == "point-nd" else {}))
     assert {k: _value(cfg, k) for k in CODE_LAUNCHERS[env]} == CODE_LAUNCHERS[env]
+
+
+def test_code_profile_fixes_the_policy_std_of_the_ndim_baselines_as_their_launcher_does():
+    """point_nd/goal_point_nd_trpo.py (uniform and feasible-uniform goals) builds its policy with
+    learn_std=False; point_nd/goal_point_nd_gan.py (Goal GAN) with learn_std=True."""
+    std = {method: build_config("point-nd", method=method, profile="code", scale="paper", dim=3).policy.learn_std
+           for method in ("uniform", "oracle-feasible", "goal-gan")}
+    assert std == {"uniform": False, "oracle-feasible": False, "goal-gan": True}
+    assert build_config("point-nd", method="uniform", profile="supplement", scale="paper", dim=3).policy.learn_std
 
 
 def test_a_user_task_gets_the_profiles_algorithm_values_but_not_the_mazes_dynamics():
