@@ -191,8 +191,9 @@ def test_pretraining_states_in_episode_order_follow_one_episode_at_a_time():
         exp.generator.initialize = record
         exp.initialize()
     n_starts = 1000 // exp.task.horizon + 2  # the episodes' start points come first
+    window = exp.task.horizon // 2  # within the first slot's first episode (the untrained policy rarely succeeds)
     for order, visited in seen.items():
-        steps = np.linalg.norm(np.diff(visited[n_starts:n_starts + 200], axis=0), axis=1)
+        steps = np.linalg.norm(np.diff(visited[n_starts:n_starts + window], axis=0), axis=1)
         seen[order] = steps.max()
     max_step = exp.cfg.env.v_max * 0.02 * np.sqrt(2)  # v_max per axis for one 0.02 s step
     assert seen["episode"] <= max_step + 1e-9 < seen["time"]
