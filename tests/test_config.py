@@ -25,7 +25,7 @@ CODE_LAUNCHERS = {
                    "policy.hidden_sizes": (64, 64), "policy.learn_std": False},   # maze/maze_gan.py
     "point-nd": {"env.horizon": 200, "trpo.gamma": 0.995, "goals.pretrain_iterations": 30,
                  "goals.gan_iterations": 100, "goals.label_source": "rollouts", "run.outer_iterations": 100,
-                 "eval.n_goals": 50, "eval.n_rollouts": 1, "eval.fresh_goals": True},                                     # point_nd/goal_point_nd_gan.py
+                 "eval.n_goals": 50, "eval.n_rollouts": 1, "eval.fresh_goals": True},     # point_nd/goal_point_nd_gan.py
     "free-ant": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.3,
                  "goals.gan_iterations": 250, "goals.replay_on_policy": 0},        # goal_ant/ant_gan.py
     "ant-maze": {"trpo.batch_size": 100000, "env.horizon": 500, "goals.goal_noise": 0.5,
