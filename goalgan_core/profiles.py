@@ -150,11 +150,12 @@ their Goal GAN launcher learns it (docs/fidelity.md, item 5)."""
 
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
     """Values a method implies (``METHOD_SWITCHES``) and its settings under a profile."""
+    family = task_spec(env).family
     values = dict(METHOD_SWITCHES.get(method, {}))
-    values.update(BASELINE_TABLES[profile].get(task_spec(env).family, {}).get(method, {}))
+    values.update(BASELINE_TABLES[profile].get(family, {}).get(method, {}))
     if method == "sagg-riac":
         rows = SAGG_RIAC_TABLES[profile]
-        values.update(rows.get(task_spec(env).family, rows["other"]))
+        values.update(rows.get(family, rows["other"]))
     return values
 
 
