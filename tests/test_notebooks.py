@@ -88,6 +88,15 @@ def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figure
             assert (out / f"{fig}.png").read_bytes() == (root / "out" / f"{fig}.png").read_bytes(), fig
     for report in ("REPRODUCTION.csv", "SUMMARY.csv"):
         assert (out / report).read_text() == (root / "out" / report).read_text()
+    # a redraw from the same runs leaves the executed notebooks byte for byte as they were
+    again = ["fig01_environments", "supp12_multipath_curves"]
+    first = {name: (out / f"{name}.ipynb").read_bytes() for name in again}
+    assert main(["figures", "--scale", "smoke", "--no-compute", "--results", str(compact), "--figures", str(out),
+                 "--only", ",".join(again)]) == 0
+    for name in again:
+        assert (out / f"{name}.ipynb").read_bytes() == first[name], name
+        recorded = nbformat.read(out / f"{name}.ipynb", as_version=4).metadata["papermill"]
+        assert recorded["input_path"] == f"notebooks/{name}.ipynb"  # inside the checkout: relative
 
 
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):

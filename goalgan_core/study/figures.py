@@ -102,7 +102,8 @@ def setup(scale: Optional[str], seeds: Optional[Sequence[int]], profile: str, re
     entry of ``seed_table`` unless given) and the folders (``resolve``), printed once."""
     scale, results_dir, figure_dir = resolve(scale, results_dir, figure_dir)
     seeds = default_seeds(scale, seeds, seed_table)
-    print(f"scale={scale}, seeds={seeds}, profile={profile}, results {results_dir}, figures -> {figure_dir}")
+    print(f"scale={scale}, seeds={seeds}, profile={profile}, results {display_path(results_dir)}, "
+          f"figures -> {display_path(figure_dir)}")
     return scale, seeds, results_dir, figure_dir
 
 
@@ -203,13 +204,14 @@ def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | 
     info = {"what": what, "scale": scale, "profile": profile, "statistic": statistic or CI_METHOD, **extra}
     if not metrics.empty:
         info["seeds"] = sorted(int(s) for s in metrics["seed"].unique())
-        info["runs"] = run_paths(metrics, _display_path(Path(results_dir)), scale, profile)
+        info["runs"] = run_paths(metrics, display_path(Path(results_dir)), scale, profile)
         info["outer_iterations"] = int(metrics["outer_iteration"].max())
     return info
 
 
-def _display_path(path: Path) -> Path:
-    """A path relative to the checkout when it lies inside it (sidecars stay machine-independent)."""
+def display_path(path: Path) -> Path:
+    """A path relative to the checkout when it lies inside it (sidecars, printed set-up lines and
+    executed notebooks stay machine-independent)."""
     try:
         return path.resolve().relative_to(repo_root())
     except ValueError:
@@ -235,24 +237,51 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
     figure_dir = Path(figure_dir if figure_dir is not None else repo_root() / default_figure_dir(scale)).resolve()
     figure_dir.mkdir(parents=True, exist_ok=True)
     failures = []
-    parameters = {"scale": scale, "results_dir": str(results_dir), "figure_dir": str(figure_dir), "jobs": jobs,
-                  "compute": compute, **({"unfinished": True} if unfinished else {})}
+    parameters = {"scale": scale, "results_dir": str(display_path(results_dir)),
+                  "figure_dir": str(display_path(figure_dir)), "compute": compute,
+                  **({"jobs": jobs} if compute else {}), **({"unfinished": True} if unfinished else {})}
     for name in names:
         source = notebook_dir / f"{name}.ipynb"
         if not source.exists():
             raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
+        executed = figure_dir / f"{name}.ipynb"
         start = time.perf_counter()
         try:
             with _kernel_stderr(log):
-                    papermill.execute_notebook(str(source), str(figure_dir / f"{name}.ipynb"), cwd=str(notebook_dir),
+                papermill.execute_notebook(str(source), str(executed), cwd=str(notebook_dir),
                                            parameters=_declared(source, parameters), kernel_name="python3",
                                            progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end
             failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
             log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
+        if executed.exists():
+            settle_executed(executed)
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+def settle_executed(path: Path) -> None:
+    """Drop from an executed notebook what differs between two executions on the same runs (the
+    timestamps and durations papermill and the kernel record, the random id of the parameters
+    cell papermill injects) and write
+    the paths papermill records relative to the checkout, so a redraw from unchanged runs leaves
+    the committed notebook byte-identical (and ``git status`` clean)."""
+    import nbformat
+
+    notebook = nbformat.read(path, as_version=4)
+    for cell in notebook.cells:
+        if "injected-parameters" in cell.metadata.get("tags", []):
+            cell.id = "injected-parameters"  # papermill draws a random id for the cell it adds
+    for meta in [notebook.metadata] + [cell.metadata for cell in notebook.cells]:
+        meta.pop("execution", None)
+        for key in ("start_time", "end_time", "duration"):
+            meta.get("papermill", {}).pop(key, None)
+    recorded = notebook.metadata.get("papermill", {})
+    for key in ("input_path", "output_path"):
+        if recorded.get(key):
+            recorded[key] = str(display_path(Path(recorded[key])))
+    atomic_write_bytes(path, nbformat.writes(notebook).encode() + b"\n")
 
 
 def _declared(notebook: Path, parameters: dict) -> dict:
