@@ -67,6 +67,7 @@ def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_e
 
 
 def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch):
+    import json
     import time
 
     import matplotlib.pyplot as plt
@@ -86,3 +87,8 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
     assert {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()} == before
     figures.save(draw(), "f", tmp_path, {"what": "another curve"})  # a real change is written
     assert b"another curve" in (tmp_path / "f.json").read_bytes()
+    fig, ax = plt.subplots()  # the same sidecar over a changed image names the revision that drew it
+    ax.plot([0, 1, 2], [0.1, 0.2, 0.4])
+    monkeypatch.setattr(figures, "git_revision", lambda: "a-third-revision")
+    figures.save(fig, "f", tmp_path, {"what": "another curve"})
+    assert json.loads((tmp_path / "f.json").read_text())["git_revision"] == "a-third-revision"

@@ -170,11 +170,12 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
     """Write ``name``.png, .pdf and .json (sidecar plus git revision) into ``figure_dir``.
 
     Reproducibly: no creation date in the PDF, and a file whose content is unchanged is not
-    rewritten; a sidecar that differs only in its git revision keeps the old one. So re-plotting
-    unchanged runs leaves ``git status`` clean."""
+    rewritten; when neither image changed, a sidecar that differs only in its git revision keeps
+    the old one. So re-plotting unchanged runs leaves ``git status`` clean, and a redrawn figure
+    names the revision that drew it."""
     figure_dir = Path(figure_dir)
     figure_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
+    paths, redrawn = [], False
     for ext in ("png", "pdf"):
         path = figure_dir / f"{name}.{ext}"
         tmp = path.with_name(f".{path.name}.tmp.{ext}")
@@ -183,6 +184,7 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
             tmp.unlink()
         else:
             os.replace(tmp, path)
+            redrawn = True
         paths.append(path)
     meta = {"figure": name, "git_revision": git_revision(), **sidecar}
     path = figure_dir / f"{name}.json"
@@ -191,7 +193,7 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
         old = json.loads(path.read_text())
     except (FileNotFoundError, json.JSONDecodeError):
         old = None
-    if old is None or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
+    if redrawn or old is None or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
         atomic_write_bytes(path, text.encode())
     return paths + [path]
 
