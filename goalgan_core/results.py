@@ -108,9 +108,11 @@ def git_revision() -> str:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
             return "unknown"
-        # the study's outputs (paper_figures/) being rewritten does not make the code dirty
+        # the study's outputs (the shipped runs in results/, paper_figures/) being rewritten does
+        # not make the code dirty
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                ":(exclude)paper_figures"], cwd=root, capture_output=True, text=True, timeout=10)
+                                ":(exclude)paper_figures", ":(exclude)results"], cwd=root, capture_output=True,
+                               text=True, timeout=10)
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
