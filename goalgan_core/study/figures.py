@@ -266,9 +266,9 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
 def settle_executed(path: Path) -> None:
     """Drop from an executed notebook what differs between two executions on the same runs (the
     timestamps and durations papermill and the kernel record, the random id of the parameters
-    cell papermill injects) and write
-    the paths papermill records relative to the checkout, so a redraw from unchanged runs leaves
-    the committed notebook byte-identical (and ``git status`` clean)."""
+    cell papermill injects) and write the paths papermill records relative to the checkout, so
+    a redraw from unchanged runs leaves the committed notebook byte-identical (and ``git status``
+    clean)."""
     import nbformat
 
     notebook = nbformat.read(path, as_version=4)
