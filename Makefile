@@ -4,6 +4,7 @@ SCALE ?= quick
 PROFILE ?= code
 SEEDS ?= 0 1 2
 JOBS ?= 2
+TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
@@ -15,8 +16,10 @@ $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 
 venv: $(VENV)/.installed
 
+# the suite on $(TEST_WORKERS) pytest-xdist workers; tests sharing an expensive fixture form a group
+# (xdist_group) that one worker runs, the longest first (tests/conftest.py)
 test: venv
-	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
+	$(VENV)/bin/python -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 # ends with a spot check: the first outer iteration of the cheapest stored run, recomputed from
 # its seed (its verdict is printed; a run stored on another kind of CPU may differ: docs/results.md)

@@ -23,6 +23,7 @@ dependencies:
       - ipykernel>=6
       - nbformat>=5
       - pytest>=7
+      - pytest-xdist>=3.5
       - ray>=2.9
       - tensorboard>=2.14
       - gymnasium-robotics>=1.2

@@ -42,6 +42,7 @@ def smoke_figures(tmp_path_factory):
     return code, root
 
 
+@pytest.mark.xdist_group("smoke_figures")
 def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures):
     code, root = smoke_figures
     assert code == 0
@@ -59,6 +60,7 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
     assert "code profile" in (out / "SUMMARY.md").read_text()
 
 
+@pytest.mark.xdist_group("smoke_figures")
 def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figures, tmp_path):
     """What .gitignore keeps of a quick-scale run (docs/figures.md), applied to the smoke tree by
     git itself, is enough to redraw every figure and report from it, pixel for pixel."""
@@ -99,6 +101,7 @@ def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figure
         assert recorded["input_path"] == f"notebooks/{name}.ipynb"  # inside the checkout: relative
 
 
+@pytest.mark.xdist_group("smoke_figures")
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
     import papermill
 

@@ -20,6 +20,8 @@ from goalgan_core.study.sweep import budget_table, dry_run, expand_grid, parse_s
 
 SCALE, PROFILE = "smoke", "code"
 GRID = expand_grid(["point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2])
+pytestmark = pytest.mark.xdist_group("sweep_reference")  # one worker computes the reference sweep
+
 VOLATILE = {"timing.parquet", ".lock", ".progress.json", *BOOKKEEPING_FILES}
 
 
