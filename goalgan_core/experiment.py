@@ -121,7 +121,7 @@ class Experiment:
         self.iteration += 1
         teacher_before = self.context.steps
         goals = self.generator.sample(self.rng)
-        schedule = GoalSchedule(len(goals), self.rng)
+        schedule = GoalSchedule(len(goals), self.rng, cfg.trpo.goal_draw)
         episodes, updates = [], []
         batch = None
         for _ in range(cfg.trpo.inner_iterations):

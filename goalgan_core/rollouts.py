@@ -49,13 +49,17 @@ class Batch(NamedTuple):
 
 
 class GoalSchedule:
-    """Goal per episode from a goal list: first every goal once in random order, then uniformly
-    with replacement (rllab-curriculum ``UniformListStateGenerator``). One schedule is shared by
-    the TRPO iterations of an outer iteration."""
+    """Goal per episode from a goal list, as rllab-curriculum's ``UniformListStateGenerator``:
+    ``draw='first-pass'`` (its ``with_replacement=False``, the maze and Ant launchers) takes every
+    goal once in random order, then uniformly with replacement; ``draw='iid'`` (its default
+    ``with_replacement=True``, the N-dim launcher) draws uniformly with replacement from the
+    start. One schedule is shared by the TRPO iterations of an outer iteration."""
 
-    def __init__(self, n_goals: int, rng: np.random.Generator) -> None:
+    def __init__(self, n_goals: int, rng: np.random.Generator, draw: str = "first-pass") -> None:
+        if draw not in ("first-pass", "iid"):
+            raise ValueError(f"goal draw {draw!r}: expected 'first-pass' or 'iid'")
         self.n_goals, self.rng = n_goals, rng
-        self._first_pass = rng.permutation(n_goals)
+        self._first_pass = rng.permutation(n_goals) if draw == "first-pass" else np.empty(0, dtype=np.int64)
         self._next = 0
 
     def __call__(self, k: int) -> np.ndarray:

@@ -52,6 +52,14 @@ def test_goal_schedule_first_pass_covers_every_goal_once():
     assert len(schedule(100)) == 100
 
 
+def test_an_iid_goal_schedule_draws_with_replacement_from_the_start():
+    # 300 draws from 300 goals all distinct has probability 300! / 300^300, about 1e-129
+    first = GoalSchedule(300, np.random.default_rng(0), "iid")(300)
+    assert len(set(first.tolist())) < 300
+    counts = np.bincount(GoalSchedule(4, np.random.default_rng(1), "iid")(40_000), minlength=4)
+    assert np.all(np.abs(counts / 40_000 - 0.25) < 0.01)  # uniform: 4.6 standard deviations
+
+
 def test_gan_pretraining_fits_the_visited_states():
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
