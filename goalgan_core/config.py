@@ -137,6 +137,9 @@ class PolicyConfig(Section):
     """Learn the log-std (False keeps it at init_std, as some of the authors' runs)."""
 
 
+GOAL_DRAWS = ("first-pass", "iid")
+
+
 @dataclass(frozen=True)
 class TRPOConfig(Section):
     """TRPO with GAE (rllab defaults where the paper is silent)."""
@@ -171,11 +174,9 @@ class TRPOConfig(Section):
     taken (up to one partial episode per slot over the budget); 'episode': they start only while
     the steps taken plus the running episodes' remaining horizons are below it (less than one
     episode over, as rllab's sampler; ``rollouts.collect``)."""
-    goal_draw: str = knob("first-pass", one_of("first-pass", "iid"))
+    goal_draw: str = knob("first-pass", one_of(*GOAL_DRAWS))
     """How each episode of an outer iteration's batches gets its goal from the goal list:
-    'first-pass' (every goal once in random order, then uniformly with replacement; the maze
-    and Ant launchers' ``with_replacement=False``) or 'iid' (uniformly with replacement from the
-    start; the N-dim launcher's default ``with_replacement=True``). ``rollouts.GoalSchedule``."""
+    'first-pass' (the maze and Ant launchers) or 'iid' (the N-dim launcher); ``rollouts.GoalSchedule``."""
     chunk_rows: int = knob(0, at_least(0))
     """0: TRPO's passes over a batch run on the whole batch at once; N > 0: in chunks of N rows
     on the run's threads with the hand-written Fisher-vector product (``learner.chunked``; same

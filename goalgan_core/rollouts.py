@@ -16,6 +16,7 @@ from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
+from goalgan_core.config import GOAL_DRAWS
 from goalgan_core.envs.base import GoalTask
 
 Actor = Callable[[np.ndarray, Optional[np.random.Generator]], np.ndarray]
@@ -56,8 +57,8 @@ class GoalSchedule:
     start. One schedule is shared by the TRPO iterations of an outer iteration."""
 
     def __init__(self, n_goals: int, rng: np.random.Generator, draw: str = "first-pass") -> None:
-        if draw not in ("first-pass", "iid"):
-            raise ValueError(f"goal draw {draw!r}: expected 'first-pass' or 'iid'")
+        if draw not in GOAL_DRAWS:
+            raise ValueError(f"goal draw {draw!r}: expected one of {', '.join(GOAL_DRAWS)}")
         self.n_goals, self.rng = n_goals, rng
         self._first_pass = rng.permutation(n_goals) if draw == "first-pass" else np.empty(0, dtype=np.int64)
         self._next = 0
