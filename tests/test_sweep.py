@@ -1,5 +1,6 @@
-"""Sweeps: a tiny grid completes, survives SIGKILL of the parent and a worker, tolerates a second
-concurrent sweep on the same directory, reports a failing run, and gives the same results on Ray."""
+"""Sweeps: a tiny grid completes, survives SIGKILL of the parent and a worker, stops its workers
+when interrupted, tolerates a second concurrent sweep on the same directory, reports a failing
+run, and gives the same results on Ray."""
 
 import json
 import os
@@ -72,26 +73,46 @@ def test_tiny_sweep_completes_with_budget_and_a_second_call_skips_everything(ref
     assert set(plan["state"]) == {"done"} and seconds == 0
 
 
-def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
-    out = tmp_path / "killed"
-    parent = subprocess.Popen(sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    victim, deadline = None, time.time() + 120
-    while victim is None and time.time() < deadline and parent.poll() is None:
-        for spec in GRID:  # a worker in the middle of a run: stored iterations 1..3 of 4
+def worker_mid_run(parent: subprocess.Popen, out: Path, first: int = 1) -> tuple[int, Path]:
+    """(pid, run directory) of a sweep worker in the middle of a run: stored iterations first..3 of 4."""
+    deadline = time.time() + 120
+    while time.time() < deadline and parent.poll() is None:
+        for spec in GRID:
             path = run_dir(out, SCALE, PROFILE, spec)
             try:
                 progress = json.loads((path / ".progress.json").read_text())
                 pid = json.loads((path / ".lock").read_text())["pid"]
             except (FileNotFoundError, json.JSONDecodeError, KeyError):
                 continue
-            if 1 <= progress["iteration"] < progress["total"]:
-                victim = pid
-                break
+            if first <= progress["iteration"] < progress["total"]:
+                return pid, path
         time.sleep(0.05)
-    assert victim is not None, "no run was caught mid-way"
+    raise AssertionError("no run was caught mid-way")
+
+
+def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
+    out = tmp_path / "killed"
+    parent = subprocess.Popen(sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    victim, _ = worker_mid_run(parent, out)
     os.kill(parent.pid, signal.SIGKILL)
     os.kill(victim, signal.SIGKILL)
     parent.wait()
+    rerun = subprocess.run(sweep_command(out), capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stderr
+    assert result_files(out) == result_files(reference)
+
+
+def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical_results(reference, tmp_path):
+    out = tmp_path / "interrupted"
+    parent = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    worker, path = worker_mid_run(parent, out, first=0)
+    os.kill(parent.pid, signal.SIGINT)  # the sweep's process alone, as `kill -INT PID` does
+    assert parent.wait(timeout=60) == 130, parent.stderr.read()
+    with pytest.raises(ProcessLookupError):  # the worker ended with the sweep ...
+        os.kill(worker, 0)
+    stored = RunStore(path).read_metrics()["outer_iteration"].max()
+    assert stored < 4  # ... before finishing its run,
+    assert not (path / "error.txt").exists() and "interrupted" in (path / "run.log").read_text()  # not an error
     rerun = subprocess.run(sweep_command(out), capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     assert result_files(out) == result_files(reference)

@@ -14,6 +14,10 @@ budget.json and run.log measure the machine).
   locked by another process is retried until that process finishes it.
 * A run that raises keeps its traceback in ``error.txt`` and its output in ``run.log``; the
   others go on, and the failures are listed at the end.
+* An interrupted sweep (SIGINT to its process, e.g. ``kill -INT`` or Ctrl-C) passes the interrupt
+  on to its local workers and waits for them: each running run stops where it is, keeping its
+  finished iterations, and is continued by the same command. An interrupt is not an error: it
+  leaves no ``error.txt``, only a line in ``run.log``.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import contextlib
 import fcntl
 import json
 import os
+import signal
 import socket
 import sys
 import time
@@ -188,6 +193,9 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
             try:
                 metrics = run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration,
                                          until_iteration=until_iteration, deadline=deadline)
+            except KeyboardInterrupt:
+                print(f"--- interrupted; {max(0, iterations_done(out))} outer iterations stored", flush=True)
+                raise
             except BaseException:
                 traceback.print_exc()
                 atomic_write_bytes(out / "error.txt", traceback.format_exc().encode())
@@ -258,6 +266,13 @@ class LocalExecutor:
         except Exception as err:  # the worker process died (e.g. killed)
             return {"status": "failed", "error": f"worker process died ({type(err).__name__})"}
 
+    def interrupt(self, handles: list) -> None:
+        """Pass an interrupt of the sweep on to the workers: a SIGINT sent to the sweep's process
+        alone (not its process group) would otherwise leave them running their runs to the end."""
+        for process in list(self.pool._processes.values()):  # the pool's worker processes
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(process.pid, signal.SIGINT)
+
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
@@ -303,6 +318,11 @@ class RayExecutor:
             return self.ray.get(handle)
         except Exception as err:
             return {"status": "failed", "error": f"ray task failed ({type(err).__name__})"}
+
+    def interrupt(self, handles: list) -> None:
+        """Cancel the running tasks: Ray raises KeyboardInterrupt in each, as SIGINT does locally."""
+        for handle in handles:
+            self.ray.cancel(handle)
 
     def close(self) -> None:
         pass
@@ -390,6 +410,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 else:
                     report.failed.append((spec, result.get("error", "unknown error")))
                     log(f"FAILED  {_name(spec)}: {result.get('error')} (see {result.get('dir', '')}/error.txt)")
+    except KeyboardInterrupt:
+        pool.interrupt(list(running))
+        raise
     finally:
         pool.close()
     return report
