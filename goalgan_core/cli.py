@@ -150,6 +150,7 @@ def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    args = None
     try:
         args = build_parser().parse_args(argv)
         if args.command == "run":
@@ -172,7 +173,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"goalgan: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("goalgan: interrupted; finished iterations are saved, continue with --resume", file=sys.stderr)
+        how = "--resume" if getattr(args, "command", None) == "run" else "the same command"
+        print(f"goalgan: interrupted; finished iterations are saved, continue with {how}", file=sys.stderr)
         return 130
 
 

@@ -107,7 +107,8 @@ def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical
     parent = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     worker, path = worker_mid_run(parent, out, first=0)
     os.kill(parent.pid, signal.SIGINT)  # the sweep's process alone, as `kill -INT PID` does
-    assert parent.wait(timeout=60) == 130, parent.stderr.read()
+    stderr = parent.communicate(timeout=60)[1]
+    assert parent.returncode == 130 and "continue with the same command" in stderr, stderr
     with pytest.raises(ProcessLookupError):  # the worker ended with the sweep ...
         os.kill(worker, 0)
     stored = RunStore(path).read_metrics()["outer_iteration"].max()
