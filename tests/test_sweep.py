@@ -104,7 +104,10 @@ def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
 
 def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical_results(reference, tmp_path):
     out = tmp_path / "interrupted"
-    parent = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default in the sweep, even where the suite runs with it ignored (a shell's
+    # background job without job control), so that Python turns it into KeyboardInterrupt
+    parent = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     worker, path = worker_mid_run(parent, out, first=0)
     os.kill(parent.pid, signal.SIGINT)  # the sweep's process alone, as `kill -INT PID` does
     stderr = parent.communicate(timeout=60)[1]
