@@ -108,6 +108,11 @@ class EnvConfig(Section):
     """Speed limit per dimension in m/s."""
     epsilon: Optional[float] = knob(None, above(0))
     """Success radius in goal space; None = the task's default (0.3 maze, 0.3*sqrt(N/2) N-dim)."""
+    only_feasible: bool = True
+    """A goal within epsilon counts as reached only if it is feasible (the authors'
+    GoalExplorationEnv ``only_feasible``, on in their launchers from 2017-05-13 on). False counts
+    every goal within epsilon, as their code before that: goals just outside the feasible set are
+    then reached from its edge (docs/fidelity.md item 11)."""
     dist_reward_weight: float = knob(0.0, at_least(0))
     """w of the dense shaping reward -w * ||f(s) - g|| added at every step (method uniform-l2;
     the code's extend_dist_rew). The success reward and termination are kept."""

@@ -137,4 +137,6 @@ def check_env(env: EnvConfig) -> TaskSpec:
 
 def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
     """Build the batched task an ``EnvConfig`` names: built-in, registered, plugin or gymnasium."""
-    return check_env(env).factory(env, evaluation or EvalConfig())
+    task = check_env(env).factory(env, evaluation or EvalConfig())
+    task.only_feasible = env.only_feasible
+    return task

@@ -58,6 +58,23 @@ def test_infeasible_goal_never_counts_as_reached():
     assert env.compute_reward(np.array([0.0, 0.9]), np.array([0.0, 1.1]), None) == 0.0
 
 
+@pytest.mark.parametrize("only_feasible", [True, False])
+def test_only_feasible_decides_whether_a_goal_beyond_the_face_is_reached(only_feasible):
+    from goalgan_core.rollouts import FixedGoalOrder, run_episodes
+    from goalgan_core.tasks import make_task
+
+    task = make_task(EnvConfig(name="point-nd", dim=6, only_feasible=only_feasible))
+    # 0.5 beyond the origin in a thin dimension: outside the feasible box (|x_2| <= 0.3), yet
+    # within epsilon = 0.3 * sqrt(3) = 0.52 of the start, so a point at rest there is "within reach"
+    goal = np.zeros((1, 6)); goal[0, 2] = 0.5
+    assert not task.is_feasible(goal)[0]
+    episodes = run_episodes(task, lambda inputs, rng: np.zeros((len(inputs), 6)), goal, FixedGoalOrder(np.zeros(1, int)),
+                            np.random.default_rng(0), n_episodes=1, horizon=5)
+    assert bool(episodes.success[0]) is (not only_feasible)
+    assert episodes.length[0] == (5 if only_feasible else 1)
+    assert bool(task.compute_success(np.zeros((1, 6)), goal)[0]) is (not only_feasible)
+
+
 def test_double_integrator_known_answer():
     task = builtin_task(EnvConfig(name="point-nd", dim=3, accel_max=2.0, v_max=5.0))
     state = task.reset_batch(2, np.random.default_rng(0))

@@ -71,10 +71,20 @@ class GoalTask(ABC):
         here lets a trained policy act outside the training loop (``load_policy``)."""
         return np.concatenate([observation, goal], axis=1)
 
+    only_feasible: bool = True
+    """Only feasible goals can be reached (``env.only_feasible``; the task builder sets it)."""
+
+    def reachable(self, goals: np.ndarray) -> np.ndarray:
+        """Goals whose epsilon-ball counts as success: the feasible ones, or all of them when
+        ``only_feasible`` is off."""
+        goals = np.asarray(goals, dtype=np.float64)
+        return self.is_feasible(goals) if self.only_feasible else np.ones(goals.shape[:-1], dtype=bool)
+
     def compute_success(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
-        """Success indicator: within epsilon of a *feasible* goal (the authors' GoalExplorationEnv only_feasible)."""
+        """Success indicator: within epsilon of a reachable goal (by default a *feasible* one, the
+        authors' GoalExplorationEnv only_feasible)."""
         desired = np.asarray(desired, dtype=np.float64)
-        return self.within_epsilon(achieved, desired) & self.is_feasible(desired)
+        return self.within_epsilon(achieved, desired) & self.reachable(desired)
 
     def within_epsilon(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
         """||f(s) - g|| < epsilon, vectorised over leading axes (feasibility not checked)."""

@@ -59,7 +59,9 @@ def builtin_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTa
     ``goalgan_core.tasks.make_task``)."""
     if env.name not in BUILDERS:
         raise ConfigError(f"env {env.name!r} is not a built-in task; build it with goalgan_core.tasks.make_task")
-    return BUILDERS[env.name](env, evaluation or EvalConfig())
+    task = BUILDERS[env.name](env, evaluation or EvalConfig())
+    task.only_feasible = env.only_feasible
+    return task
 
 
 def _ant_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
