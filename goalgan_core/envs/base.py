@@ -25,6 +25,8 @@ class GoalTask(ABC):
     epsilon: float
     goal_low: np.ndarray
     goal_high: np.ndarray
+    only_feasible: bool = True
+    """Only feasible goals can be reached (``env.only_feasible``; the task builder sets it)."""
 
     @abstractmethod
     def reset_batch(self, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -70,9 +72,6 @@ class GoalTask(ABC):
         appended. Tasks may add goal-relative features (the Ant's vector to the goal); doing it
         here lets a trained policy act outside the training loop (``load_policy``)."""
         return np.concatenate([observation, goal], axis=1)
-
-    only_feasible: bool = True
-    """Only feasible goals can be reached (``env.only_feasible``; the task builder sets it)."""
 
     def reachable(self, goals: np.ndarray) -> np.ndarray:
         """Goals whose epsilon-ball counts as success: the feasible ones, or all of them when
