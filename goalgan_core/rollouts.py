@@ -147,7 +147,7 @@ def _step_episodes(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Ca
         n_slots = max(1, min(n_slots, -(-budget // horizon)))
     state = task.reset_batch(n_slots, rng)
     goal = np.zeros((n_slots, task.goal_dim))
-    feasible = np.zeros(n_slots, dtype=bool)  # can the slot's goal be reached (task.reachable)
+    reachable = np.zeros(n_slots, dtype=bool)  # can the slot's goal count as reached (task.reachable)
     gid = np.zeros(n_slots, dtype=np.int64)
     t = np.zeros(n_slots, dtype=np.int64)
     slot_horizon = np.full(n_slots, horizon, dtype=np.int64)
@@ -171,7 +171,7 @@ def _step_episodes(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Ca
         if len(slots) == 0:
             return
         gid[slots], goal[slots] = ids, goals[ids]
-        feasible[slots] = task.reachable(goals[ids]) & goal_success
+        reachable[slots] = task.reachable(goals[ids]) & goal_success
         if goal_horizons is not None:
             slot_horizon[slots] = goal_horizons[ids]
         state[slots] = task.reset_batch(len(slots), rng)
@@ -185,7 +185,7 @@ def _step_episodes(task: GoalTask, act: Actor, goals: np.ndarray, next_goals: Ca
         action = act(inputs, None if deterministic else rng)
         state, alive = _step_active(task, state, action if stop is None else action[:, :task.action_dim], active)
         achieved = task.achieved_goal(state)
-        success = task.within_epsilon(achieved, goal) & feasible & active
+        success = task.within_epsilon(achieved, goal) & reachable & active
         t[active] += 1
         done = active & (success | ~alive | (t >= slot_horizon))
         if stop is not None:

@@ -59,9 +59,9 @@ def builtin_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTa
     ``goalgan_core.tasks.make_task``)."""
     if env.name not in BUILDERS:
         raise ConfigError(f"env {env.name!r} is not a built-in task; build it with goalgan_core.tasks.make_task")
-    task = BUILDERS[env.name](env, evaluation or EvalConfig())
-    task.only_feasible = env.only_feasible
-    return task
+    from goalgan_core.tasks import make_task  # tasks imports this module
+
+    return make_task(env, evaluation)
 
 
 def _ant_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:
