@@ -92,7 +92,7 @@ PROFILE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
         "point-nd": {**_CODE, "env.horizon": 200, "env.eval_horizon": 200, "env.accel_max": 2.0,
                      "policy.hidden_sizes": (32, 32), "policy.learn_std": True, "trpo.gamma": 0.995,
                      "goals.gan_iterations": 100, "goals.pretrain_iterations": 30, "goals.replay_on_policy": 0,
-                     "goals.label_source": "rollouts", "goals.gan_scale": "r",
+                     "goals.label_source": "rollouts", "goals.gan_scale": "r", "env.only_feasible": False,
                      "eval.n_goals": 50, "eval.n_rollouts": 1, "eval.fresh_goals": True},
         "ant-maze": {**_ANT_CODE, "goals.goal_noise": 0.5, "goals.replay_on_policy": 10000},
         "free-ant": {**_ANT_CODE, "goals.goal_noise": 0.3, "goals.replay_on_policy": 0},
@@ -141,11 +141,13 @@ profile, the authors' launchers' in ``code``; per profile, the N-dim row and eve
 
 BASELINE_TABLES: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "supplement": {},
-    "code": {"point-nd": {"uniform": {"policy.learn_std": False}, "oracle-feasible": {"policy.learn_std": False}}},
+    "code": {"point-nd": {"uniform": {"policy.learn_std": False},
+                          "oracle-feasible": {"policy.learn_std": False, "env.only_feasible": True}}},
 }
 """Where a baseline's launcher differs from Goal GAN's, per profile and task family: the authors'
 N-dim uniform and feasible-uniform runs (point_nd/goal_point_nd_trpo.py) fix the policy std,
-their Goal GAN launcher learns it (docs/fidelity.md, item 5)."""
+their Goal GAN launcher learns it (docs/fidelity.md, item 5). The feasible-uniform oracle keeps
+``only_feasible`` on: it draws feasible goals only, so the switch cannot change its runs."""
 
 
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
