@@ -13,7 +13,8 @@ prints them, ``goalgan config --profiles``):
   256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
   radius 0.3, on-policy states into the replay, c=1, 200-step training episodes (the U-maze
   launcher's; test episodes 400); N-dim: 200-step episodes, 2 m/s^2, labels from 3 new rollouts,
-  goals normalised for the GAN by the box's half-width, 50 fresh test goals per evaluation.
+  goals normalised for the GAN by the box's half-width, 50 fresh test goals per evaluation, goals
+  within epsilon of the feasible box counted as reached (``env.only_feasible``).
   Where the authors' history or launchers leave a value open, the choice is measured
   (docs/fidelity.md).
 

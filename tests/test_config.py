@@ -62,6 +62,25 @@ def test_code_profile_fixes_the_policy_std_of_the_ndim_baselines_as_their_launch
     assert build_config("point-nd", method="uniform", profile="supplement", scale="paper", dim=3).policy.learn_std
 
 
+def test_code_profile_counts_ndim_goals_near_the_slab_as_reached_except_where_it_cannot_matter():
+    """The N-dim launcher's first runs had no feasibility check (docs/fidelity.md item 11): the
+    goal-proposing methods run without it. The feasible-uniform oracle keeps it, which is the
+    same run: every goal it draws is feasible, so ``reachable`` is all-true either way."""
+    import numpy as np
+
+    from goalgan_core.tasks import make_task
+
+    assert not any(build_config("point-nd", method=method, profile="code", scale="paper", dim=6).env.only_feasible
+                   for method in ("goal-gan", "gan-fit-all", "uniform"))
+    goals = make_task(build_config("point-nd", method="oracle-feasible", profile="code", dim=6).env).sample_feasible(
+        2000, np.random.default_rng(0))
+    for only_feasible in (True, False):
+        cfg = build_config("point-nd", method="oracle-feasible", profile="code", dim=6,
+                           overrides={"env.only_feasible": str(only_feasible).lower()})
+        assert make_task(cfg.env).reachable(goals).all()
+    assert build_config("point-maze", profile="code").env.only_feasible
+
+
 def test_a_user_task_gets_the_profiles_algorithm_values_but_not_the_mazes_dynamics():
     """A task the profiles do not know (family 'generic') must not silently inherit the maze's
     horizon or accelerations: those keep the field defaults unless the task sets them."""
