@@ -72,12 +72,10 @@ def test_code_profile_counts_ndim_goals_near_the_slab_as_reached_except_where_it
 
     assert not any(build_config("point-nd", method=method, profile="code", scale="paper", dim=6).env.only_feasible
                    for method in ("goal-gan", "gan-fit-all", "uniform"))
-    goals = make_task(build_config("point-nd", method="oracle-feasible", profile="code", dim=6).env).sample_feasible(
-        2000, np.random.default_rng(0))
-    for only_feasible in (True, False):
-        cfg = build_config("point-nd", method="oracle-feasible", profile="code", dim=6,
-                           overrides={"env.only_feasible": str(only_feasible).lower()})
-        assert make_task(cfg.env).reachable(goals).all()
+    for only_feasible in ("true", "false"):
+        task = make_task(build_config("point-nd", method="oracle-feasible", profile="code", dim=6,
+                                      overrides={"env.only_feasible": only_feasible}).env)
+        assert task.reachable(task.sample_feasible(2000, np.random.default_rng(0))).all()
     assert build_config("point-maze", profile="code").env.only_feasible
 
 
