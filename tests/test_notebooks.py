@@ -178,3 +178,23 @@ def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path)
     with pytest.raises(GoalGANError, match=r"2 of 2 runs .* set compute = True .*projected [0-9.]+ (h|min) of one core") as err:
         runs(specs, "smoke", "code", tmp_path)
     assert "\n" not in str(err.value) and not any(tmp_path.iterdir())  # nothing started
+
+
+def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_path):
+    """supp12 with ``unfinished``: a Goal GAN run halfway through is drawn as far as it got, the
+    uniform runs not started are left out, and the sidecar says both."""
+    from goalgan_core.experiment import run_experiment
+    from goalgan_core.profiles import build_config
+    from goalgan_core.study.figures import run_figures
+    from goalgan_core.study.pointmass import RunSpec, run_dir
+
+    cfg = build_config("multi-path-maze", "goal-gan", 0, "smoke", "code")
+    run_experiment(cfg, run_dir(tmp_path / "results", "smoke", "code", RunSpec("multi-path-maze", "goal-gan", 0)),
+                   until_iteration=2)
+    failures = run_figures("smoke", ["supp12_multipath_curves"], results_dir=tmp_path / "results",
+                           figure_dir=tmp_path / "out", compute=False, unfinished=True, log=lambda _: None)
+    assert failures == []
+    meta = json.loads((tmp_path / "out" / "supp12_multipath_curves.json").read_text())
+    total = cfg.run.outer_iterations
+    assert meta["in_progress"] == {"multi-path-maze/goal-gan/seed_0": f"2/{total}"}
+    assert meta["not_started"] == ["uniform"] and meta["outer_iterations"] == 2

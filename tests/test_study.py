@@ -66,3 +66,15 @@ def test_summary_gives_an_interval_only_from_two_or_more_seeds():
              if line.startswith("| point-maze")}
     assert "| 0.550 | [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
     assert "| 0.500 | - (one seed) | 0: 0.500 |" in lines["uniform"]
+
+
+def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_tolerance_of_one():
+    from goalgan_core.study.reproduction import paper_targets, verdict
+
+    m1 = paper_targets().query("check == 'M1'").iloc[0]
+    # the study's reading of "all runs reach full coverage": every seed's best at least 0.98
+    assert verdict(m1, 0.985) == "yes"
+    assert verdict(m1, 0.97) == "no"
+    assert verdict(m1, None) == "-"
+    n5 = paper_targets().query("check == 'N5'").iloc[0]  # the oracle's 1.0 within 0.06, from either side
+    assert verdict(n5, 0.95) == "yes" and verdict(n5, 0.93) == "no"

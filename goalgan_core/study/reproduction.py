@@ -92,6 +92,18 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
     return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean, last
 
 
+def verdict(row: pd.Series, mean: float | None) -> str:
+    """'yes' / 'no': whether our value ``mean`` meets a target row ('-' where it cannot be told).
+    A number target is met within its tolerance; M1's value is the lowest of the seeds' best
+    coverages, met if it comes within the tolerance of 1.0 (the paper's "full coverage": one
+    failed rollout of the maze's 336 test goals x 3 rollouts already gives 0.999)."""
+    if mean is None or pd.isna(row["tolerance"]):
+        return "-"
+    if row["check"] == "M1":
+        return "yes" if mean >= float(row["target"]) - float(row["tolerance"]) else "no"
+    return "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
+
+
 REPORT_KEY = ["check", "N", "profile"]
 """What names one row of the reproduction table: a target (check and dimension) under a profile."""
 
@@ -113,11 +125,7 @@ def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("su
                  "tol": "" if pd.isna(row["tolerance"]) else f"{float(row['tolerance']):.2f}"}
         for p in profiles:
             text, mean, last = _measure(runs[p], row)
-            ok = "-"
-            if mean is not None and simple and pd.notna(row["tolerance"]):
-                ok = "yes" if abs(mean - float(row["target"])) <= float(row["tolerance"]) else "no"
-            elif mean is not None and row["check"] == "M1":
-                ok = "yes" if mean >= 1.0 else "no"
+            ok = verdict(row, mean) if simple or row["check"] == "M1" else "-"
             rows.append({**paper, "profile": p, "ours": text, "last": last, "ok": ok, "measured": text != "no runs"})
     return pd.DataFrame(rows)
 
