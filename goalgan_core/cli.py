@@ -80,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     figs.add_argument("--results", default="results", help="results tree (reused and resumed)")
     figs.add_argument("--no-compute", action="store_true", help="only re-plot from the runs in --results")
     figs.add_argument("--unfinished", action="store_true",
-                      help="figures that can (fig02) also draw runs still in progress, saying how far they got")
+                      help="figures that can (fig02, supp12) also draw runs still in progress, saying how far they got")
     figs.add_argument("--figures", default=None,
                       help="where figures, executed notebooks and reports go (default: paper_figures/ at quick, "
                            "paper_figures/<scale>/ at the other scales)")
