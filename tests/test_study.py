@@ -76,5 +76,13 @@ def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_toler
     assert verdict(m1, 0.985) == "yes"
     assert verdict(m1, 0.97) == "no"
     assert verdict(m1, None) == "-"
+    import pandas as pd
+
+    from goalgan_core.study.reproduction import _measure
+
+    runs = pd.DataFrame({"env": "multi-path-maze", "method": "goal-gan", "dim": float("nan"),
+                         "seed": [0, 0, 3, 3], "outer_iteration": [1, 2, 1, 2], "coverage": [0.99, 0.95, 0.97, 0.96]})
+    text, worst, _ = _measure(runs, m1)  # each seed's best, whichever iteration it came at
+    assert text == "max coverage per seed: 0.99, 0.97 (seeds 0, 3)" and worst == 0.97
     n5 = paper_targets().query("check == 'N5'").iloc[0]  # the oracle's 1.0 within 0.06, from either side
     assert verdict(n5, 0.95) == "yes" and verdict(n5, 0.93) == "no"

@@ -67,7 +67,8 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
         return "no runs", None, ""
     if row["check"] == "M1":  # every seed reaches coverage 1.0 at some iteration
         best = sub.groupby("seed")["coverage"].max()
-        return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)}", float(best.min()), ""
+        seeds = ", ".join(str(int(s)) for s in best.index)
+        return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)} (seeds {seeds})", float(best.min()), ""
     if "|" in str(row["iteration"]):  # single-seed snapshots: the first seed at each iteration
         run = sub[sub["seed"] == sub["seed"].min()]
         parts = []
