@@ -155,8 +155,8 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
              f"iteration the runs reached (marked). 'last {LAST}' = the mean over seeds of each seed's mean "
              f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "
              "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = "
-             "the first value within the tolerance of the target; a shorter budget than the paper's is the usual "
-             "reason for 'no'.", "",
+             "the first value within the tolerance of the target (M1: every seed's best within it of 1.0); a "
+             "shorter budget than the paper's is the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- | --- |" * len(profiles)]
     paper_columns = ["check", "env", "method", "N", "iteration", "paper", "tol"]
