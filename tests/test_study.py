@@ -1,5 +1,7 @@
 """The study runner reuses finished runs and resumes interrupted ones."""
 
+import pandas as pd
+
 from goalgan_core.study.pointmass import RunSpec, load_study, run_dir, run_study
 from goalgan_core.experiment import run_experiment
 from goalgan_core.profiles import build_config
@@ -69,17 +71,13 @@ def test_summary_gives_an_interval_only_from_two_or_more_seeds():
 
 
 def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_tolerance_of_one():
-    from goalgan_core.study.reproduction import paper_targets, verdict
+    from goalgan_core.study.reproduction import _measure, paper_targets, verdict
 
     m1 = paper_targets().query("check == 'M1'").iloc[0]
     # the study's reading of "all runs reach full coverage": every seed's best at least 0.98
     assert verdict(m1, 0.985) == "yes"
     assert verdict(m1, 0.97) == "no"
     assert verdict(m1, None) == "-"
-    import pandas as pd
-
-    from goalgan_core.study.reproduction import _measure
-
     runs = pd.DataFrame({"env": "multi-path-maze", "method": "goal-gan", "dim": float("nan"),
                          "seed": [0, 0, 3, 3], "outer_iteration": [1, 2, 1, 2], "coverage": [0.99, 0.95, 0.97, 0.96]})
     text, worst, _ = _measure(runs, m1)  # each seed's best, whichever iteration it came at
