@@ -101,17 +101,21 @@ def machine() -> dict[str, str]:
             "torch_cpu_capability": str(torch.backends.cpu.get_cpu_capability())}
 
 
-def git_revision() -> str:
-    """The git revision of the goalgan checkout ('-dirty' if its code has uncommitted changes)."""
-    root = Path(__file__).resolve().parent.parent
+NOT_CODE = ("paper_figures", "results", "docs", "*.md", ".gitignore")
+"""Paths (git pathspecs) whose uncommitted changes leave a checkout's code clean."""
+
+
+def git_revision(root: str | Path | None = None) -> str:
+    """The git revision of the goalgan checkout (``root``: another checkout), '-dirty' if its code
+    has uncommitted changes. The study's outputs (the shipped runs in results/, paper_figures/)
+    and its prose (docs/, *.md, .gitignore) do not count: neither changes what a run computes."""
+    root = Path(__file__).resolve().parent.parent if root is None else Path(root)
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
             return "unknown"
-        # the study's outputs (the shipped runs in results/, paper_figures/) being rewritten does
-        # not make the code dirty
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
-                                ":(exclude)paper_figures", ":(exclude)results"], cwd=root, capture_output=True,
+                                *(f":(exclude){path}" for path in NOT_CODE)], cwd=root, capture_output=True,
                                text=True, timeout=10)
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):

@@ -2,13 +2,15 @@
 and the one-line refusals that keep a run directory from being mixed up."""
 
 import json
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 from goalgan_core.errors import ResultsError
 from goalgan_core.profiles import build_config
-from goalgan_core.results import RunStore, _atomic_via_tmp, atomic_write_bytes
+from goalgan_core.results import RunStore, _atomic_via_tmp, atomic_write_bytes, git_revision
 
 
 def test_an_interrupted_write_leaves_the_old_file_and_no_temporary_behind(tmp_path):
@@ -35,6 +37,29 @@ def test_config_json_records_the_config_versions_revision_and_machine(tmp_path):
     assert manifest["config"]["env"]["dim"] == 3 and store.read_config() == cfg
     assert {"python", "numpy", "torch", "mujoco"} <= set(manifest["versions"])
     assert manifest["git_revision"] and {"cpu", "blas", "torch_cpu_capability"} <= set(manifest["machine"])
+
+
+@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
+def test_a_checkout_is_dirty_for_changed_code_but_not_for_changed_docs_or_results(tmp_path):
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    files = {"goalgan_core/envs/maze.py": "code", "docs/tasks.md": "prose", "README.md": "prose",
+             "results/run/metrics.csv": "1", "paper_figures/fig.json": "{}", ".gitignore": "*.pt"}
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "c")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
+    assert git_revision(tmp_path) == head
+    for name in files:
+        if not name.startswith("goalgan_core"):
+            (tmp_path / name).write_text("changed")
+    assert git_revision(tmp_path) == head
+    (tmp_path / "goalgan_core/envs/maze.py").write_text("changed code")
+    assert git_revision(tmp_path) == head + "-dirty"
 
 
 def test_a_run_directory_is_not_overwritten_or_resumed_with_another_config(tmp_path):
