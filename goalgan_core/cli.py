@@ -11,6 +11,7 @@ from typing import Sequence
 
 from goalgan_core.config import ENVS, METHODS, PROFILES, SCALES
 from goalgan_core.errors import ConfigError, GoalGANError
+from goalgan_core.interrupts import sigterm_interrupts
 
 
 class _Parser(argparse.ArgumentParser):
@@ -150,6 +151,11 @@ def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    with sigterm_interrupts():  # a scheduler's or a closing session's SIGTERM stops a run as Ctrl-C does
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)

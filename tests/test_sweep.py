@@ -1,5 +1,5 @@
 """Sweeps: a tiny grid completes, survives SIGKILL of the parent and a worker, stops its workers
-when interrupted, tolerates a second concurrent sweep on the same directory, reports a failing
+when interrupted (SIGINT, or SIGTERM to the job), tolerates a second concurrent sweep on the same directory, reports a failing
 run, and gives the same results on Ray."""
 
 import json
@@ -102,14 +102,19 @@ def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
     assert result_files(out) == result_files(reference)
 
 
-def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical_results(reference, tmp_path):
+@pytest.mark.parametrize("how", ["SIGINT to the sweep", "SIGTERM to its process group"])
+def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical_results(reference, tmp_path, how):
     out = tmp_path / "interrupted"
     # SIGINT at its default in the sweep, even where the suite runs with it ignored (a shell's
-    # background job without job control), so that Python turns it into KeyboardInterrupt
+    # background job without job control), so that Python turns it into KeyboardInterrupt; a
+    # session of its own, so that the group is the sweep and its workers
     parent = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), start_new_session=True)
     worker, path = worker_mid_run(parent, out, first=0)
-    os.kill(parent.pid, signal.SIGINT)  # the sweep's process alone, as `kill -INT PID` does
+    if how == "SIGINT to the sweep":
+        os.kill(parent.pid, signal.SIGINT)  # the sweep's process alone, as `kill -INT PID` does
+    else:
+        os.killpg(parent.pid, signal.SIGTERM)  # every process of the job, as a batch scheduler does
     stderr = parent.communicate(timeout=60)[1]
     assert parent.returncode == 130 and "continue with the same command" in stderr, stderr
     with pytest.raises(ProcessLookupError):  # the worker ended with the sweep ...
@@ -117,6 +122,7 @@ def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical
     stored = RunStore(path).read_metrics()["outer_iteration"].max()
     assert stored < 4  # ... before finishing its run,
     assert not (path / "error.txt").exists() and "interrupted" in (path / "run.log").read_text()  # not an error
+    assert json.loads((path / "budget.json").read_text())["attempts"] == 1  # the attempt is booked
     rerun = subprocess.run(sweep_command(out), capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     assert result_files(out) == result_files(reference)
