@@ -2,9 +2,9 @@
 
 A batch scheduler that preempts a job, a closing session or ``kill PID`` sends SIGTERM, whose
 default ends the process at once: the iteration in progress is lost (the stored ones survive,
-writes are atomic) and the attempt is missing from ``budget.json``. ``interrupt_on_sigterm``
-makes SIGTERM raise ``KeyboardInterrupt``, so the process stops as it does on Ctrl-C: a run
-keeps its finished iterations, books the attempt and says how to continue.
+writes are atomic) and the attempt is missing from ``budget.json``. Here SIGTERM raises
+``KeyboardInterrupt`` instead, so the process stops as it does on Ctrl-C: a run keeps its
+finished iterations, books the attempt and says how to continue.
 """
 
 from __future__ import annotations
@@ -21,16 +21,11 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()  # only it may set handlers
 
 
-def interrupt_on_sigterm() -> None:
-    """From now on SIGTERM raises ``KeyboardInterrupt`` in this process, as SIGINT does."""
-    if _main_thread():
-        signal.signal(signal.SIGTERM, signal.default_int_handler)
-
-
 @contextlib.contextmanager
 def sigterm_interrupts() -> Iterator[None]:
-    """``interrupt_on_sigterm`` inside the block only: the command line's ``main`` is also called
-    as a function (tests, notebooks), and leaves its caller's handler as it found it."""
+    """SIGTERM raises ``KeyboardInterrupt`` inside the block, as SIGINT does. The command line's
+    ``main`` is also called as a function (tests, notebooks): it leaves the caller's handler as
+    it found it."""
     if not _main_thread():
         yield
         return
@@ -41,17 +36,17 @@ def sigterm_interrupts() -> Iterator[None]:
         signal.signal(signal.SIGTERM, saved)
 
 
-@contextlib.contextmanager
-def interrupts_held() -> Iterator[None]:
-    """SIGINT and SIGTERM ignored inside the block. A run that is stopping writes its bookkeeping
-    here: a sweep passes an interrupt on to its workers, so a worker that got the first signal
-    (Ctrl-C or SIGTERM reach the whole process group) may get a second one while it writes."""
-    if not _main_thread():
-        yield
-        return
-    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in _STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
+def _stop(signum, frame) -> None:
+    for sig in _STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
+def stop_once_on_interrupt() -> None:
+    """For a process that runs one run and exits (a sweep's local worker): the first SIGINT or
+    SIGTERM raises ``KeyboardInterrupt`` and every later one is ignored. A sweep passes an
+    interrupt on to its workers, and Ctrl-C or a scheduler's SIGTERM reach the whole process
+    group, so a worker gets the signal twice; the second must not cut its bookkeeping short."""
+    if _main_thread():
+        for sig in _STOP_SIGNALS:
+            signal.signal(sig, _stop)

@@ -1,6 +1,6 @@
 """Sweeps: a tiny grid completes, survives SIGKILL of the parent and a worker, stops its workers
-when interrupted (SIGINT, or SIGTERM to the job), tolerates a second concurrent sweep on the same directory, reports a failing
-run, and gives the same results on Ray."""
+when interrupted (SIGINT, or SIGTERM to the job), tolerates a second concurrent sweep on the same
+directory, reports a failing run, and gives the same results on Ray."""
 
 import json
 import os

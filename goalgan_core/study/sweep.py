@@ -17,7 +17,8 @@ budget.json and run.log measure the machine).
 * An interrupted sweep (SIGINT or SIGTERM to its process or its process group: Ctrl-C, ``kill``,
   a scheduler's preemption) passes the interrupt on to its local workers and waits for them:
   each running run stops where it is, keeps its finished iterations, books the attempt in
-  ``budget.json`` and is continued by the same command. An interrupt is not an error: it leaves no ``error.txt``, only a line in ``run.log``.
+  ``budget.json`` and is continued by the same command. An interrupt is not an error: it
+  leaves no ``error.txt``, only a line in ``run.log``.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from typing import Callable, Optional, Sequence
 import pandas as pd
 
 from goalgan_core.errors import ConfigError, ResultsError
-from goalgan_core.interrupts import interrupt_on_sigterm, interrupts_held
+from goalgan_core.interrupts import stop_once_on_interrupt
 from goalgan_core.results import RunStore, atomic_write_bytes, machine
 from goalgan_core.study.results_tree import run_path
 from goalgan_core.threads import THREADS_VAR
@@ -202,8 +203,7 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                 atomic_write_bytes(out / "error.txt", traceback.format_exc().encode())
                 raise
             finally:
-                with interrupts_held():  # a second interrupt must not lose the attempt's booking
-                    _add_budget(out, time.process_time() - cpu0, time.perf_counter() - wall0)
+                _add_budget(out, time.process_time() - cpu0, time.perf_counter() - wall0)
         with contextlib.suppress(FileNotFoundError):
             (out / "error.txt").unlink()
         if int(metrics["outer_iteration"].iloc[-1]) < total:
@@ -235,10 +235,9 @@ def _cores() -> int:
 
 def _share_cores(threads: int, explicit: bool) -> None:
     """Worker start-up: runs side by side split the cores, so each steps its physics and TRPO on
-    ``threads`` threads (unless the user set GOALGAN_THREADS and no --threads); speed only. A
-    SIGTERM to the worker (a scheduler stopping the job's process group) stops its run as an
-    interrupt does (``interrupts``)."""
-    interrupt_on_sigterm()
+    ``threads`` threads (unless the user set GOALGAN_THREADS and no --threads); speed only. The
+    first SIGINT or SIGTERM stops the worker's run, later ones are ignored (``interrupts``)."""
+    stop_once_on_interrupt()
     if explicit:
         os.environ[THREADS_VAR] = str(threads)
     else:
