@@ -233,11 +233,16 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _share_cores(threads: int, explicit: bool) -> None:
-    """Worker start-up: runs side by side split the cores, so each steps its physics and TRPO on
-    ``threads`` threads (unless the user set GOALGAN_THREADS and no --threads); speed only. The
-    first SIGINT or SIGTERM stops the worker's run, later ones are ignored (``interrupts``)."""
+def _start_worker(threads: int, explicit: bool) -> None:
+    """A local worker's start-up: its share of the cores, and the first SIGINT or SIGTERM stops
+    its run while later ones are ignored (``interrupts``)."""
     stop_once_on_interrupt()
+    _share_cores(threads, explicit)
+
+
+def _share_cores(threads: int, explicit: bool) -> None:
+    """Runs side by side split the cores, so each steps its physics and TRPO on ``threads``
+    threads (unless the user set GOALGAN_THREADS and no --threads); speed only."""
     if explicit:
         os.environ[THREADS_VAR] = str(threads)
     else:
@@ -252,7 +257,7 @@ class LocalExecutor:
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-                                        max_tasks_per_child=1, initializer=_share_cores,
+                                        max_tasks_per_child=1, initializer=_start_worker,
                                         initargs=(threads or max(1, _cores() // jobs), threads is not None))
 
     def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None)):
