@@ -19,13 +19,15 @@ venv: $(VENV)/.installed
 # the suite on $(TEST_WORKERS) pytest-xdist workers; tests sharing an expensive fixture form a group
 # (xdist_group) that one worker runs, the longest first (tests/conftest.py)
 test: venv
-	$(VENV)/bin/python -m pytest -q -p no:cacheprovider -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
-# ends with a spot check: the first outer iteration of the cheapest stored run, recomputed from
-# its seed (its verdict is printed; a run stored on another kind of CPU may differ: docs/results.md)
+# ends with two checks whose verdicts are printed (docs/figures.md): the reference runs recomputed
+# bit for bit under the numerics pin, and the first outer iterations of the cheapest stored Goal GAN
+# run (GAN, TRPO and policy kernels), which says whether it was stored with the same numerics
 figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
-	-$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --cheapest 1 --until-iteration 1 --no-progress
+	-$(VENV)/bin/goalgan reproduce --reference $(RESULTS) --no-progress
+	-$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --method goal-gan --cheapest 1 --until-iteration 1 --no-progress
 
 # every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one
 reproduce: venv

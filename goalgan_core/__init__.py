@@ -2,6 +2,10 @@
 
 __version__ = "0.1.0"
 
+from goalgan_core import numerics as _numerics
+
+_numerics.apply()  # before numpy and torch load: every process that computes uses the same kernels
+
 from goalgan_core import envs  # noqa: F401  (registers the gymnasium ids)
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.profiles import build_config

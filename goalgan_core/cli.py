@@ -101,6 +101,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--shipped", metavar="RESULTS", default=None,
                      help="every run of this results tree (the runs the figures are drawn from), cheapest first")
     rep.add_argument("--cheapest", type=int, default=None, metavar="N", help="with --shipped: only the N cheapest")
+    rep.add_argument("--method", default=None, choices=METHODS,
+                     help="with --shipped: only this method's runs (goal-gan reaches every kernel: GAN, TRPO, policy)")
+    rep.add_argument("--reference", metavar="RESULTS", default=None,
+                     help="the reference runs of this results tree (RESULTS/reference/): smoke-scale runs computed "
+                          "with the numerics pin, which every machine should recompute bit for bit")
     rep.add_argument("--until-iteration", type=int, default=None, metavar="K",
                      help="compare the first K outer iterations only (a spot check)")
     rep.add_argument("--out", default=None,
@@ -294,13 +299,20 @@ def _config(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from goalgan_core.study.reproduce import reproduce, shipped_runs
+    from goalgan_core.study.reproduce import reference_runs, reproduce, shipped_runs
 
     runs = [Path(d) for d in args.run_dirs]
+    if args.reference:
+        reference = reference_runs(args.reference)
+        if not reference:
+            raise ConfigError(f"{args.reference} holds no reference runs ({args.reference}/reference/); "
+                              "name the results tree that has them")
+        runs += reference
     if args.shipped:
-        runs += shipped_runs(args.shipped)[:args.cheapest]
+        runs += shipped_runs(args.shipped, args.method)[:args.cheapest]
     if not runs:
-        raise ConfigError("name the run directories to reproduce, or --shipped RESULTS for every run of a results tree")
+        raise ConfigError("name the run directories to reproduce, --shipped RESULTS for every run of a results "
+                          "tree, or --reference RESULTS for its reference runs")
     if args.until_iteration is not None and args.until_iteration < 0:
         raise ConfigError(f"--until-iteration {args.until_iteration} must be >= 0")
     differ = 0

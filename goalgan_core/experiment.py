@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from goalgan_core import numerics
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.base import GoalTask
 from goalgan_core.tasks import make_task
@@ -211,6 +212,7 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     names (its name and class are stored, and a resume must pass the same). Returns the metrics.
     numpy's BLAS runs at one thread meanwhile (``threads.one_blas_thread``).
     """
+    numerics.check()
     with one_blas_thread():
         return _run(cfg, out_dir, resume, progress, until_iteration, deadline, on_iteration, callbacks, task)
 

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from goalgan_core import numerics
 from goalgan_core.config import ExperimentConfig
 from goalgan_core.errors import ConfigError, ResultsError
 
@@ -101,6 +102,16 @@ def machine() -> dict[str, str]:
             "torch_cpu_capability": str(torch.backends.cpu.get_cpu_capability())}
 
 
+def _check_numerics(run_dir: Path, stored: dict | None) -> None:
+    """A run continues under the numerics it started with, so that it stays one computation."""
+    current = numerics.settings()
+    if not numerics.same(stored, current):
+        want = "pinned" if stored and stored.get("mode") == "pinned" else "native"
+        raise ResultsError(f"{run_dir} was computed with {numerics.describe(stored)} numerics and this process has "
+                           f"{numerics.describe(current)}; continue it with {numerics.MODE_VAR}={want} "
+                           "(on a CPU that can run those kernels) or start a new --out")
+
+
 NOT_CODE = ("paper_figures", "results", "docs", "*.md", ".gitignore")
 """Paths (git pathspecs) whose uncommitted changes leave a checkout's code clean."""
 
@@ -163,6 +174,7 @@ class RunStore:
                 diff = _first_difference(stored.to_dict(), cfg.to_dict())
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
+            _check_numerics(self.dir, manifest.get("numerics"))
             stored_object = manifest.get("task_object")
             if stored_object != task_object:
                 raise ResultsError(f"{self.dir} holds a run of the task {stored_object or cfg.env.name!r}, "
@@ -179,7 +191,7 @@ class RunStore:
         except OSError as err:
             raise ResultsError(f"cannot write to {self.dir} ({err.strerror or err}); choose a writable --out") from None
         manifest = {"config": cfg.to_dict(), "versions": package_versions(), "git_revision": git_revision(),
-                    "machine": machine()}
+                    "machine": machine(), "numerics": numerics.settings()}
         if task_object is not None:
             manifest["task_object"] = task_object
         atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())

@@ -121,7 +121,8 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
                  "--out", str(run), "--no-progress"]) == 0
     capsys.readouterr()
     assert main(["reproduce", str(run), "--out", str(tmp_path / "again"), "--no-progress"]) == 0
-    assert "identical: the metrics of outer iterations 0-4 match bit for bit" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "same numerics (" in out and "identical: the metrics of outer iterations 0-4 match bit for bit" in out
     store = RunStore(run)  # a stored run from "another machine": coverage differs from iteration 3
     rows = store.read_metrics().to_dict("records")
     rows[3]["coverage"] += 1e-12
@@ -131,21 +132,23 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
     assert "differs from outer iteration 3 on (of 0-4): coverage" in out and "on the same kind of machine" in out
 
 
-def test_spot_check_of_the_cheapest_shipped_run_prints_a_verdict(capsys, tmp_path):
+def test_spot_check_of_the_cheapest_shipped_goal_gan_run_prints_a_verdict(capsys, tmp_path):
     """What `make figures` ends with, on the runs committed in results/: the first outer
-    iteration of the cheapest one recomputed from its seed. Bit for bit on the kind of CPU that
-    stored it; elsewhere the verdict names the iteration and both machines."""
+    iteration of the cheapest Goal GAN run recomputed from its seed. The verdict says first
+    whether it was stored with this process's numerics; bit for bit where they and the CPU kind
+    match, elsewhere it names the iteration, the seeds' spread and both machines."""
     import re
 
     from goalgan_core.study.figures import repo_root
     from goalgan_core.study.reproduce import shipped_runs
 
-    shipped = shipped_runs(repo_root() / "results")
-    assert shipped, "results/ holds no run"
-    code = main(["reproduce", "--shipped", str(repo_root() / "results"), "--cheapest", "1", "--until-iteration", "0",
-                 "--out", str(tmp_path), "--no-progress"])
+    shipped = shipped_runs(repo_root() / "results", "goal-gan")
+    assert shipped, "results/ holds no Goal GAN run"
+    code = main(["reproduce", "--shipped", str(repo_root() / "results"), "--method", "goal-gan", "--cheapest", "1",
+                 "--until-iteration", "0", "--out", str(tmp_path), "--no-progress"])
     out = capsys.readouterr().out
-    assert out.startswith(f"{shipped[0]}: ")
-    verdict = re.search(r": (identical: the metrics of outer iterations 0-0 match bit for bit|differs from outer "
-                        r"iteration 0 on \(of 0-0\): .*(stored on .* recomputed on|does not record its machine))", out)
-    assert verdict and code == (0 if verdict.group(1).startswith("identical") else 1)
+    assert out.startswith(f"{shipped[0]}: ") and "goal-gan" in str(shipped[0])
+    verdict = re.search(r": (same|other) numerics \(.*\); (identical: the metrics of outer iterations 0-0 match bit for "
+                        r"bit|differs from outer iteration 0 on \(of 0-0\): .*(stored on .* recomputed on|does not "
+                        r"record its machine|on the same kind of machine))", out)
+    assert verdict and code == (0 if verdict.group(2).startswith("identical") else 1)

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from goalgan_core import numerics
 from goalgan_core.results import RunStore, machine
 
 MACHINE_COLUMNS = ("wall_time_s",)
@@ -28,17 +29,65 @@ class Verdict(NamedTuple):
     out_dir: Path
     stored_machine: dict | None = None  # results.machine() of the stored run (None: not recorded)
     this_machine: dict | None = None
+    stored_numerics: dict | None = None  # numerics.settings() of the stored run (None: native, not recorded)
+    this_numerics: dict | None = None
+    spread: Spread | None = None  # the recomputed coverage against the stored seeds of the same config
+
+    @property
+    def same_numerics(self) -> bool:
+        return numerics.same(self.stored_numerics, self.this_numerics)
 
     def __str__(self) -> str:
+        if self.same_numerics:
+            head = f"same numerics ({numerics.describe(self.this_numerics)})"
+        else:
+            head = (f"other numerics (stored {numerics.describe(self.stored_numerics)}, "
+                    f"recomputed {numerics.describe(self.this_numerics)}: the bits are not expected to match)")
         if self.first_difference is None:
-            return f"identical: the metrics of outer iterations 0-{self.iterations} match bit for bit"
-        text = (f"differs from outer iteration {self.first_difference} on (of 0-{self.iterations}): "
+            return f"{head}; identical: the metrics of outer iterations 0-{self.iterations} match bit for bit"
+        text = (f"{head}; differs from outer iteration {self.first_difference} on (of 0-{self.iterations}): "
                 f"{', '.join(self.columns[:6])}{' ...' if len(self.columns) > 6 else ''}")
+        if self.spread is not None:
+            text += f"; {self.spread}"
         if self.stored_machine is None:
             return text + "; the stored run does not record its machine (another CPU can cause this)"
         if self.stored_machine != self.this_machine:
             return text + f"; stored on {_describe(self.stored_machine)}, recomputed on {_describe(self.this_machine)}"
         return text + "; on the same kind of machine"
+
+
+class Spread(NamedTuple):
+    """Whether a recomputed coverage curve lies within the range of the stored seeds of its
+    config (same config but the seed) at every compared outer iteration."""
+    seeds: int  # stored seeds of the config, the recomputed run's own included
+    inside: int  # compared iterations whose recomputed coverage lies in [min, max] of those seeds
+    iterations: int
+
+    def __str__(self) -> str:
+        if self.seeds < 2:
+            return "no other stored seed of this config to compare its spread with"
+        return (f"recomputed coverage within the range of the {self.seeds} stored seeds of this config at "
+                f"{self.inside} of {self.iterations} outer iterations")
+
+
+def coverage_spread(run_dir: Path, recomputed: pd.DataFrame) -> Spread:
+    """The recomputed coverage against the stored runs beside ``run_dir`` (``seed_*`` siblings)
+    whose config differs only in the seed."""
+    cfg = RunStore(run_dir).read_config().to_dict()
+    curves = []
+    for sibling in sorted(run_dir.parent.glob("seed_*")):
+        try:
+            other = RunStore(sibling)
+            other_cfg = other.read_config().to_dict()
+        except Exception:  # not a readable run: not part of the spread
+            continue
+        other_cfg["run"]["seed"] = cfg["run"]["seed"]
+        if other_cfg == cfg:
+            curves.append(other.read_metrics().set_index("outer_iteration")["coverage"])
+    table = pd.concat(curves, axis=1) if curves else pd.DataFrame()
+    mine = recomputed.set_index("outer_iteration")["coverage"]
+    inside = sum(bool(table.loc[i].min() <= c <= table.loc[i].max()) for i, c in mine.items() if i in table.index)
+    return Spread(len(curves), inside, len(mine))
 
 
 def _describe(machine: dict | None) -> str:
@@ -86,14 +135,49 @@ def reproduce(run_dir: str | Path, out_dir: str | Path | None = None, progress: 
     out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="goalgan-reproduce-")) / "run"
     recomputed = run_experiment(cfg, out, until_iteration=last, progress=progress)
     first, columns = compare_metrics(stored, recomputed)
-    return Verdict(last, first, columns, out, store.read_manifest().get("machine"), machine())
+    if first is None:
+        first, columns = compare_policies(Path(run_dir), out, last)
+    manifest = store.read_manifest()
+    spread = coverage_spread(Path(run_dir), recomputed) if first is not None else None
+    return Verdict(last, first, columns, out, manifest.get("machine"), machine(), manifest.get("numerics"),
+                   numerics.settings(), spread)
 
 
-def shipped_runs(results: str | Path) -> list[Path]:
+def compare_policies(stored_dir: Path, recomputed_dir: Path, iteration: int) -> tuple[int | None, tuple[str, ...]]:
+    """Where the metrics match, the policies' weights too: those of the stored run's latest
+    checkpoint, if it is the iteration compared (a spot check stops earlier than the run)."""
+    import torch
+
+    if not (stored_dir / "policy.pt").exists() or not (recomputed_dir / "policy.pt").exists():
+        return None, ()
+    a = torch.load(stored_dir / "policy.pt", weights_only=False)
+    if int(a.get("iteration", -1)) != iteration:
+        return None, ()
+    b = torch.load(recomputed_dir / "policy.pt", weights_only=False)
+    differ = tuple(k for k in a["weights"] if not torch.equal(a["weights"][k], b["weights"][k]))
+    return (iteration, tuple(f"policy {k}" for k in differ)) if differ else (None, ())
+
+
+REFERENCE = "reference"
+"""The reference runs under a results tree: smoke-scale Goal GAN on the point maze and the Ant
+Maze, computed with the numerics pin, which every machine recomputes (``goalgan reproduce
+--reference``) to show that the pin gives the same bits on its CPU kind (docs/figures.md)."""
+
+
+def reference_runs(results: str | Path) -> list[Path]:
+    return sorted(p.parent for p in (Path(results) / REFERENCE).rglob("config.json"))
+
+
+def shipped_runs(results: str | Path, method: str | None = None) -> list[Path]:
     """Every run directory of a results tree (a ``config.json`` and metrics), cheapest first:
-    by the measured seconds of one outer iteration."""
+    by the measured seconds of one outer iteration; ``method``: only that method's runs (the
+    spot check takes Goal GAN's, which reach every kernel: GAN, TRPO, policy)."""
     runs = []
     for config in sorted(Path(results).rglob("config.json")):
+        if REFERENCE in config.relative_to(results).parts[:1]:
+            continue
+        if method is not None and RunStore(config.parent).read_config().run.method != method:
+            continue
         metrics = RunStore(config.parent).read_metrics()
         if len(metrics) and "wall_time_s" in metrics:
             last = metrics.iloc[-1]
