@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures reproduce study bench clean-venv
+.PHONY: venv test figures reproduce study bench ant-queue clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -32,6 +32,12 @@ figures: venv
 # every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one
 reproduce: venv
 	$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --out $(REPRODUCED)
+
+# the paper-budget Ant queue (docs/ant.md), one run at a time at one thread, until MINUTES have
+# passed; run it again to continue (on any machine: commit results/paper as it stands)
+MINUTES ?= 120
+ant-queue: venv
+	$(VENV)/bin/goalgan ant-queue --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

@@ -96,6 +96,15 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--dim", type=int, default=None)
     conf.add_argument("--maze-file", default=None)
     conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    queue = sub.add_parser("ant-queue", help="advance the paper-budget Ant queue (every method of the paper's Ant "
+                           "figures, in a fixed order; docs/ant.md) until the stop condition")
+    queue.add_argument("--out", default="results", help="results tree (default: results)")
+    queue.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1: one core each)")
+    queue.add_argument("--threads", type=int, default=1, help="threads per run (default 1)")
+    queue.add_argument("--stop-after-minutes", type=float, default=None, metavar="M",
+                       help="start no outer iteration that would end more than M minutes from now")
+    queue.add_argument("--status", action="store_true", help="print where each queued run stands, run nothing")
+    queue.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     rep = sub.add_parser("reproduce", help="recompute stored runs from their config and seed and compare the metrics")
     rep.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
     rep.add_argument("--shipped", metavar="RESULTS", default=None,
@@ -172,6 +181,8 @@ def _main(argv: Sequence[str] | None) -> int:
             return _figures(args)
         if args.command == "sweep":
             return _sweep(args)
+        if args.command == "ant-queue":
+            return _ant_queue(args)
         if args.command == "show":
             return _show(args)
         if args.command == "reproduce":
@@ -259,6 +270,29 @@ def _sweep(args: argparse.Namespace) -> int:
     for spec, error in report.failed:
         print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)
     return 1 if report.failed else 0
+
+
+def _ant_queue(args: argparse.Namespace) -> int:
+    from goalgan_core.study import ant_queue, sweep
+
+    rows = ant_queue.status(args.out)
+    if args.status:
+        import pandas as pd
+
+        sweep.print_table(pd.DataFrame(rows))
+        return 0
+    if args.jobs < 1 or args.threads < 1:
+        raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")
+    if args.stop_after_minutes is not None and not args.stop_after_minutes > 0:
+        raise ConfigError(f"--stop-after-minutes {args.stop_after_minutes} must be > 0")
+    deadline = None if args.stop_after_minutes is None else time.time() + 60.0 * args.stop_after_minutes
+    left = sum(r["done"] < r["total"] for r in rows)
+    print(f"ant-queue: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
+    reports = ant_queue.run_queue(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
+    failed = [f for r in reports for f in r.failed]
+    for spec, error in failed:
+        print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def _figures(args: argparse.Namespace) -> int:

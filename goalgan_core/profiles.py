@@ -143,12 +143,18 @@ profile, the authors' launchers' in ``code``; per profile, the N-dim row and eve
 BASELINE_TABLES: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "supplement": {},
     "code": {"point-nd": {"uniform": {"policy.learn_std": False},
-                          "oracle-feasible": {"policy.learn_std": False, "env.only_feasible": True}}},
+                          "oracle-feasible": {"policy.learn_std": False, "env.only_feasible": True}},
+             "ant-maze": {"oracle": {"oracle.candidates": 70, "oracle.keep": 40, "trpo.inner_iterations": 3}},
+             "free-ant": {"oracle": {"oracle.candidates": 300, "oracle.keep": 50, "trpo.inner_iterations": 3,
+                                     "policy.learn_std": False}}},
 }
 """Where a baseline's launcher differs from Goal GAN's, per profile and task family: the authors'
 N-dim uniform and feasible-uniform runs (point_nd/goal_point_nd_trpo.py) fix the policy std,
 their Goal GAN launcher learns it (docs/fidelity.md, item 5). The feasible-uniform oracle keeps
-``only_feasible`` on: it draws feasible goals only, so the switch cannot change its runs."""
+``only_feasible`` on: it draws feasible goals only, so the switch cannot change its runs. The Ant
+oracle takes the labelling settings of the authors' Ant launchers: per round 10 candidates per
+free cell of the Ant Maze (70) and at least 40 kept, 300 candidates and 50 kept on Free Ant (with
+a fixed policy std there), and 3 TRPO iterations per outer iteration on both."""
 
 
 def method_values(method: str, profile: str, env: str) -> dict[str, Any]:

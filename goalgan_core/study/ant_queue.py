@@ -1,0 +1,89 @@
+"""The paper-budget Ant queue: every method of the paper's Ant figures at the paper's budget, one
+run after another, so that whoever has a free core advances it (``goalgan ant-queue``).
+
+A paper-budget Ant run costs 3.5-6 h of one core, the whole queue 60-80 core-hours: it spans many
+stretches of work on several machines. Each call runs the queue's runs in order, resuming the one
+it stopped in, until its stop condition; finished runs are skipped. The runs land in the study
+layout (``<results>/paper/code/<task>/<method>/seed_<s>``), which fig02 at paper scale and the
+report read, and are committed as they stand (state.pt included: docs/ant.md).
+
+The order (docs/ant.md): first the Ant Maze comparison of Fig. 2 (seed 0: SAGG-RIAC, asymmetric
+self-play, uniform + L2, the oracle), then seeds 1 and 2 of Goal GAN and uniform sampling on both
+tasks, then the Free Ant comparison (its panels have no SAGG-RIAC), then the supplement's
+ablations (GAN fit all, true label, learning progress). The paper's oracle curves end at about
+iteration 214 (Ant Maze) and 263 (Free Ant), so the oracle runs stop there.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+from goalgan_core.study import sweep
+
+SCALE, PROFILE = "paper", "code"
+
+ORACLE_END = {"ant-maze": 214, "free-ant": 263}
+"""Where the paper's oracle curves end (outer iterations)."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """Runs that share their overrides, in order."""
+    name: str
+    specs: tuple[sweep.RunSpec, ...]
+    overrides: dict[str, str] = field(default_factory=dict)
+
+
+def _runs(env: str, methods: tuple[str, ...], seeds: tuple[int, ...] = (0,)) -> tuple[sweep.RunSpec, ...]:
+    return tuple(sweep.RunSpec(env, m, s) for m in methods for s in seeds)
+
+
+def _oracle(env: str, label: str) -> Step:
+    return Step(f"{label}. {env} oracle to {ORACLE_END[env]}", _runs(env, ("oracle",)),
+                {"run.outer_iterations": str(ORACLE_END[env])})
+
+
+QUEUE: tuple[Step, ...] = (
+    Step("1. ant-maze seed 0: the Fig. 2 baselines", _runs("ant-maze", ("sagg-riac", "self-play", "uniform-l2"))),
+    _oracle("ant-maze", "1"),
+    Step("2. goal-gan and uniform, seeds 1-2", _runs("ant-maze", ("goal-gan", "uniform"), (1, 2))
+         + _runs("free-ant", ("goal-gan", "uniform"), (1, 2))),
+    Step("3. free-ant seed 0: the Fig. 2 baselines", _runs("free-ant", ("self-play", "uniform-l2"))),
+    _oracle("free-ant", "3"),
+    Step("4. both tasks seed 0: the supp. Fig. 8 ablations",
+         _runs("ant-maze", ("gan-fit-all", "goal-gan-true-label", "goal-gan-progress"))
+         + _runs("free-ant", ("gan-fit-all", "goal-gan-true-label", "goal-gan-progress"))),
+)
+
+
+def status(results: str | Path) -> list[dict]:
+    """Each queued run with its step, iterations done and total, in queue order."""
+    rows = []
+    for step in QUEUE:
+        for spec in step.specs:
+            total = sweep.config_of(spec, SCALE, PROFILE, step.overrides).run.outer_iterations
+            done = max(0, sweep.iterations_done(sweep.run_dir(Path(results), SCALE, PROFILE, spec)))
+            rows.append({"step": step.name, "run": f"{spec.task}/{spec.method}/seed_{spec.seed}",
+                         "done": done, "total": total})
+    return rows
+
+
+def run_queue(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+              log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
+    """Advance the queue: each step's unfinished runs through ``sweep.run_sweep`` (``jobs`` at a
+    time, ``threads`` each), in order, until ``deadline`` (a ``time.time()`` value): no outer
+    iteration is started that would end after it. Returns the steps' reports."""
+    reports = []
+    for step in QUEUE:
+        if deadline is not None and time.time() >= deadline:
+            break
+        log(f"ant-queue: {step.name}")
+        report = sweep.run_sweep(step.specs, SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
+                                 progress=progress, overrides=step.overrides, deadline=deadline)
+        reports.append(report)
+        if report.stopped or report.failed:  # the deadline came, or a run needs looking at
+            break
+    return reports
