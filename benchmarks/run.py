@@ -99,7 +99,7 @@ def collection_gym_adapter(n_steps: int) -> float:
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    from examples.pointmaze_umaze import builtin_task as make_pointmaze
+    from examples.pointmaze_umaze import make_task as make_pointmaze
 
     task = make_pointmaze(EnvConfig(horizon=300, eval_horizon=300), None)
     policy = GaussianMLPPolicy(task.policy_input_dim, task.action_dim, HIDDEN)

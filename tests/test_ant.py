@@ -274,3 +274,27 @@ def test_contact_forces_are_observed_on_request_and_leave_the_physics_alone(rng)
         check_env(EnvConfig(name="point-maze", contact_forces=True))
     with pytest.raises(ConfigError, match="contact_forces"):
         build_config("point-maze", overrides={"env.contact_forces": "true"})
+
+
+ANT_METHODS_WITHOUT_OTHER_ANT_TESTS = ("uniform-l2", "oracle", "gan-fit-all", "goal-gan-true-label",
+                                       "goal-gan-progress", "self-play", "sagg-riac")
+TEACHER_ROLLOUTS = ("oracle", "goal-gan-true-label", "goal-gan-progress", "self-play")
+"""Methods that roll out episodes of their own (labels, candidates, Alice): docs/methods.md."""
+
+
+@pytest.mark.parametrize("env", ["ant-maze", "free-ant"])
+@pytest.mark.parametrize("method", ANT_METHODS_WITHOUT_OTHER_ANT_TESTS)
+def test_every_method_runs_on_both_ant_tasks_within_its_budget(method, env):
+    """Each method end to end on the Ant at smoke scale: every TRPO batch holds its budget (rllab's
+    whole paths: less than one episode over), coverage is a success rate, and exactly the methods
+    with rollouts of their own count teacher steps."""
+    from goalgan_core import build_config, run_experiment
+
+    cfg = build_config(env, method, seed=0, scale="smoke", profile="code")
+    df = run_experiment(cfg)
+    per_iteration = df["env_steps"].diff().dropna()
+    low = cfg.trpo.inner_iterations * cfg.trpo.batch_size
+    assert len(df) == cfg.run.outer_iterations + 1 and df["coverage"].between(0, 1).all()
+    assert per_iteration.between(low, low + cfg.trpo.inner_iterations * cfg.env.horizon - 1).all(), per_iteration.tolist()
+    teacher = df["teacher_env_steps_iter"].iloc[1:]
+    assert (teacher > 0).all() if method in TEACHER_ROLLOUTS else (teacher == 0).all()

@@ -32,12 +32,13 @@ import socket
 import sys
 import time
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
 import pandas as pd
 
+from goalgan_core.config import SCALES
 from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.interrupts import stop_once_on_interrupt
 from goalgan_core.results import RunStore, atomic_write_bytes, machine
@@ -499,26 +500,22 @@ def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | 
 
 def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
             overrides: Optional[dict[str, str]] = None) -> tuple[pd.DataFrame, float]:
-    """The run list with each run's state and projected seconds, and the projected total.
-
-    Seconds per outer iteration come from finished runs of the same task and method in ``out``
-    (their measured steps/s), else from the task's ``TaskSpec.seconds_per_iteration``."""
-    measured = _measured_seconds(specs, scale, profile, out)
-    per_itr = seconds_per_iteration(specs, scale, profile, out, measured)
+    """The run list with each run's state and projected seconds, and the projected total
+    (``seconds_per_iteration``: measured here, scaled from another scale, or the task's table)."""
+    per_itr, sources = projection(specs, scale, profile, out)
     rows = []
     for spec in specs:
         total = config_of(spec, scale, profile, overrides).run.outer_iterations
         done = max(0, iterations_done(run_dir(Path(out), scale, profile, spec)))
         state = "done" if done >= total else ("partial" if done > 0 else "new")
         rows.append({"run": _name(spec), "state": state, "iterations": f"{done}/{total}",
-                     "projected_s": max(0, total - done) * per_itr[spec],
-                     "source": "measured here" if (spec.task, spec.method) in measured else "default table"})
+                     "projected_s": max(0, total - done) * per_itr[spec], "source": sources[spec]})
     table = pd.DataFrame(rows)
     return table, float(table["projected_s"].sum()) if len(table) else 0.0
 
 
 def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], float]:
-    """Seconds per outer iteration of the runs of each (task, method) stored in ``out``."""
+    """Seconds per outer iteration of the runs of each (task, method) stored in ``out`` at ``scale``."""
     measured: dict[tuple[str, str], float] = {}
     for spec in specs:
         metrics = RunStore(run_dir(Path(out), scale, profile, spec)).read_metrics()
@@ -528,15 +525,45 @@ def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: s
     return measured
 
 
-def seconds_per_iteration(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
-                          measured: Optional[dict[tuple[str, str], float]] = None) -> dict[RunSpec, float]:
-    """Each run's projected seconds per outer iteration: as measured on runs of its task and
-    method in ``out``, else its task's ``TaskSpec.seconds_per_iteration``."""
+def _measured_at_every_scale(specs: Sequence[RunSpec], profile: str, out: str | Path,
+                             methods: Sequence[str]) -> dict[str, dict[tuple[str, str], float]]:
+    wanted = [replace(s, method=m, seed=seed) for s in specs for m in methods for seed in range(10)]
+    return {scale: _measured_seconds(wanted, scale, profile, out) for scale in SCALES}
+
+
+def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
+               ) -> tuple[dict[RunSpec, float], dict[RunSpec, str]]:
+    """Each run's projected seconds per outer iteration and where the number comes from:
+
+    * ``measured here``: runs of its task and method at this scale in ``out``;
+    * ``scaled from <scale>``: its method measured at another scale, times the ratio of the two
+      scales' costs for a method measured at both on the task (a method's extra rollouts scale
+      with the budget as the training does), so every Ant method projects its own cost;
+    * ``default table``: the task's ``TaskSpec.seconds_per_iteration``.
+    """
     from goalgan_core.tasks import task_spec
 
-    measured = _measured_seconds(specs, scale, profile, out) if measured is None else measured
-    return {spec: measured.get((spec.task, spec.method), task_spec(spec.env).seconds_per_iteration)
-            for spec in specs}
+    methods = sorted({s.method for s in specs} | {"goal-gan", "uniform"})
+    by_scale = _measured_at_every_scale(specs, profile, out, methods)
+    per_itr, sources = {}, {}
+    for spec in specs:
+        key = (spec.task, spec.method)
+        if key in by_scale[scale]:
+            per_itr[spec], sources[spec] = by_scale[scale][key], "measured here"
+            continue
+        per_itr[spec], sources[spec] = task_spec(spec.env).seconds_per_iteration, "default table"
+        for other in (s for s in SCALES if s != scale and key in by_scale[s]):
+            anchors = [m for m in methods if (spec.task, m) in by_scale[scale] and (spec.task, m) in by_scale[other]]
+            if anchors:
+                ratio = by_scale[scale][(spec.task, anchors[0])] / by_scale[other][(spec.task, anchors[0])]
+                per_itr[spec], sources[spec] = by_scale[other][key] * ratio, f"scaled from {other}"
+                break
+    return per_itr, sources
+
+
+def seconds_per_iteration(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[RunSpec, float]:
+    """Each run's projected seconds per outer iteration (``projection``)."""
+    return projection(specs, scale, profile, out)[0]
 
 
 def print_table(frame: pd.DataFrame, file=sys.stdout) -> None:

@@ -1,0 +1,91 @@
+"""What an outer iteration of each method costs, measured from its stored runs.
+
+For every (task, method) with runs in a results tree at one scale: seconds per outer iteration
+(wall time over the iterations after iteration 0, from ``timing.parquet``) and the env steps an
+iteration simulates, split into the policy's training batches (``env_steps``), the coverage
+rollouts (``eval_env_steps``) and the method's own rollouts (``teacher_env_steps_iter``: true
+label's and progress' labelling, the oracle's candidates, self-play's Alice). ``goalgan sweep
+--dry-run`` projects from the same seconds (``sweep.projection``).
+
+Run: ``python -m goalgan_core.study.costs --scale quick [--tasks ant-maze free-ant]`` prints the
+markdown table docs/ant.md quotes.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+import pandas as pd
+
+from goalgan_core.results import RunStore
+
+
+def method_costs(results: str | Path, scale: str, profile: str, tasks: Sequence[str]) -> pd.DataFrame:
+    """One row per (task, method): runs, iterations measured, seconds and steps per iteration."""
+    rows = []
+    for (task, method), paths in _runs_by_method(results, scale, profile, tasks).items():
+        seconds, train, coverage, teacher, iterations = [], [], [], [], 0
+        for path in paths:
+            store = RunStore(path)
+            metrics = store.read_metrics()
+            if len(metrics) < 2:
+                continue
+            later = metrics[metrics["outer_iteration"] > 0]
+            timing = _timing(path)
+            if timing is not None and len(timing) >= 2:
+                seconds.append((timing.iloc[-1] - timing.iloc[0]) / (len(timing) - 1))
+            train.append(later["env_steps"].diff().dropna().mean() if len(later) > 1 else float("nan"))
+            coverage.append(later["eval_env_steps"].mean() if "eval_env_steps" in later else float("nan"))
+            teacher.append(later["teacher_env_steps_iter"].mean() if "teacher_env_steps_iter" in later else 0.0)
+            iterations += len(later)
+        if iterations:
+            rows.append({"task": task, "method": method, "runs": len(train), "iterations": iterations,
+                         "s_per_iteration": _mean(seconds), "training_steps": _mean(train),
+                         "coverage_steps": _mean(coverage), "teacher_steps": _mean(teacher)})
+    return pd.DataFrame(rows)
+
+
+def _runs_by_method(results, scale, profile, tasks) -> dict[tuple[str, str], list[Path]]:
+    out: dict[tuple[str, str], list[Path]] = {}
+    for task in tasks:
+        for config in sorted((Path(results) / scale / profile / task).glob("*/seed_*/config.json")):
+            out.setdefault((task, config.parent.parent.name), []).append(config.parent)
+    return dict(sorted(out.items()))
+
+
+def _timing(path: Path) -> pd.Series | None:
+    file = path / "timing.parquet"
+    if not file.exists():
+        return None
+    timing = pd.read_parquet(file)
+    return timing.set_index("outer_iteration")["wall_time_s"].sort_index()
+
+
+def _mean(values: list[float]) -> float:
+    values = [v for v in values if v == v]
+    return sum(values) / len(values) if values else float("nan")
+
+
+def markdown(table: pd.DataFrame) -> str:
+    lines = ["| task | method | runs (iterations) | s / iteration | training steps | coverage steps | "
+             "method's own steps |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in table.itertuples():
+        lines.append(f"| {r.task} | {r.method} | {r.runs} ({r.iterations}) | {r.s_per_iteration:.1f} | "
+                     f"{r.training_steps:,.0f} | {r.coverage_steps:,.0f} | {r.teacher_steps:,.0f} |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", default="results")
+    parser.add_argument("--scale", default="quick")
+    parser.add_argument("--profile", default="code")
+    parser.add_argument("--tasks", nargs="+", default=["ant-maze", "free-ant"])
+    args = parser.parse_args(argv)
+    print(markdown(method_costs(args.results, args.scale, args.profile, args.tasks)))
+
+
+if __name__ == "__main__":
+    main()
