@@ -57,17 +57,24 @@ def test_reproduction_report_from_real_runs(tmp_path):
     assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))
 
 
-def test_summary_gives_an_interval_only_from_two_or_more_seeds():
+def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_five():
+    import numpy as np
     import pandas as pd
 
     from goalgan_core.study.pointmass import summary_markdown, summary_table
 
+    seeds = {"goal-gan": (0, 1), "uniform": (0,), "oracle": (0, 1, 2, 3, 4)}
     rows = [{"task": "point-maze", "method": m, "seed": s, "outer_iteration": 3, "coverage": 0.5 + 0.1 * s,
-             "wall_time_s": 10.0} for m, seeds in (("goal-gan", (0, 1)), ("uniform", (0,))) for s in seeds]
+             "wall_time_s": 10.0} for m in seeds for s in seeds[m]]
     lines = {line.split(" | ")[1]: line for line in summary_markdown(summary_table(pd.DataFrame(rows), "code"), "smoke").splitlines()
              if line.startswith("| point-maze")}
-    assert "| 0.550 | [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
+    assert "| 0.550 | range [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
     assert "| 0.500 | - (one seed) | 0: 0.500 |" in lines["uniform"]
+    # five seeds: the percentile bootstrap of the mean, by hand (same resampling as stats.bootstrap_ci)
+    values = 0.5 + 0.1 * np.arange(5)
+    means = values[np.random.default_rng(0).integers(5, size=(2000, 5))].mean(axis=1)
+    lo, hi = np.quantile(means, [0.025, 0.975])
+    assert f"| 0.700 | [{lo:.3f}, {hi:.3f}] |" in lines["oracle"]
 
 
 def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_tolerance_of_one():
@@ -84,3 +91,27 @@ def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_toler
     assert text == "max coverage per seed: 0.99, 0.97 (seeds 0, 3)" and worst == 0.97
     n5 = paper_targets().query("check == 'N5'").iloc[0]  # the oracle's 1.0 within 0.06, from either side
     assert verdict(n5, 0.95) == "yes" and verdict(n5, 0.93) == "no"
+
+
+def test_the_report_judges_the_papers_ant_orderings_and_gaps_from_the_runs():
+    """A4 from five methods whose final coverages are set by hand (one pair out of the paper's
+    order), and A5 from two curves whose largest gap is known."""
+    import pandas as pd
+
+    from goalgan_core.study.reproduction import _measure, paper_targets
+
+    final = {"goal-gan": 0.6, "sagg-riac": 0.45, "self-play": 0.5, "uniform": 0.3, "uniform-l2": 0.35}
+    rows = [{"env": "ant-maze", "method": m, "seed": s, "outer_iteration": i, "coverage": c * i / 300}
+            for m, c in final.items() for s in (0, 1) for i in (0, 150, 300)]
+    targets = paper_targets().set_index("check")
+    a4 = targets.loc["A4"].rename("A4").to_frame().T.reset_index(names="check").iloc[0]
+    text, _, ok = _measure(pd.DataFrame(rows), a4)
+    assert ok == "no" and "uniform > uniform-l2 fails (0.30 vs 0.35)" in text
+    assert "at 150: goal-gan > sagg-riac holds (0.30 vs 0.23)" in text and "not judged" not in text
+    oracle = [{"env": "ant-maze", "method": "oracle", "seed": 0, "outer_iteration": i, "coverage": c}
+              for i, c in ((0, 0.2), (100, 0.5), (214, 0.62), (250, 0.9))]
+    gan = [{"env": "ant-maze", "method": "goal-gan", "seed": 0, "outer_iteration": i, "coverage": c}
+           for i, c in ((0, 0.2), (100, 0.42), (214, 0.6), (250, 0.6))]
+    a5 = targets.loc["A5"].rename("A5").to_frame().T.reset_index(names="check").iloc[0]
+    text, _, ok = _measure(pd.DataFrame(oracle + gan), a5)
+    assert ok == "no" and text.startswith("largest gap 0.08 (at iter 100) over iterations 0-214")

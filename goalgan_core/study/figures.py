@@ -52,11 +52,42 @@ ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0]}
 quick scale takes 10-30 min here (README), so the quick figures use two seeds (the snapshot
 figures the first); at the paper's budget a run is 3-5 h here (docs/ant.md), so seed 0."""
 
-ANT_METHODS = ("goal-gan", "uniform")
-"""Methods run on the Ant tasks by the figures (the other baselines are compute-bound here)."""
+ANT_PANELS: dict[str, tuple[str, ...]] = {
+    "baselines": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac"),
+    "ablations": ("goal-gan", "gan-fit-all", "oracle"),
+}
+"""The methods of each row of Fig. 2 (SAGG-RIAC only on the Ant Maze, as in the paper)."""
 
-ANT_MISSING = ("Ant runs of this method are not computed by the figures (compute-bound on 2 cores: "
-               "the Ant figures run Goal GAN and uniform sampling only; see README)")
+ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
+    "smoke": ("goal-gan", "uniform"),
+    "quick": ("goal-gan", "uniform"),
+    "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
+}
+"""The methods fig02 draws at each scale. At ``paper`` every method of the figure, as far as the
+paper-budget queue has got (``goalgan ant-queue``, docs/ant.md; drawn with ``unfinished``). At
+``quick`` the methods whose quick-scale Ant runs the archive holds for both tasks and seeds (a
+method joins once its runs are committed, so that ``make figures`` computes none)."""
+
+ANT_METHODS = ANT_METHODS_AT["quick"]
+"""Methods of the other Ant figures' runs at the default scale."""
+
+
+def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
+    """fig02's runs at a scale: each of its methods on both tasks (SAGG-RIAC on the Ant Maze only)."""
+    return [RunSpec(env, method, s) for env in ("free-ant", "ant-maze") for method in ANT_METHODS_AT[scale]
+            if not (method == "sagg-riac" and env == "free-ant") for s in seeds]
+
+
+def ant_missing(scale: str) -> str:
+    """What fig02's sidecar says of the figure's methods it does not draw at ``scale``."""
+    absent = [m for m in dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) if m not in ANT_METHODS_AT[scale]]
+    if not absent:
+        return "none: every method of the figure is drawn (runs in progress as far as they got)"
+    return (f"{', '.join(absent)}: their {scale}-scale Ant runs are not in the archive yet (the quick-scale Ant grid "
+            "and the paper-budget queue advance them: docs/ant.md); the paper's curves of them are drawn dashed")
+
+
+ANT_MISSING = ant_missing("quick")
 
 
 def default_ant_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
@@ -149,14 +180,22 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
     return load_study(specs, scale, profile, Path(results_dir))
 
 
-def in_progress(metrics: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str) -> dict[str, str]:
+def in_progress(metrics: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str,
+                results_dir: str | Path = "results") -> dict[str, str]:
     """'task/method/seed_s' -> 'K/N outer iterations' for each run of ``metrics`` not finished yet."""
     from goalgan_core.study.sweep import config_of
+
+    from goalgan_core.results import RunStore
 
     out = {}
     for spec in specs:
         rows = metrics[(metrics["task"] == spec.task) & (metrics["method"] == spec.method) & (metrics["seed"] == spec.seed)]
-        total = config_of(spec, scale, profile).run.outer_iterations
+        if not len(rows):
+            continue
+        try:  # the run's own budget (the queue's oracle runs stop at the paper's 214 / 263)
+            total = RunStore(run_path(spec, scale, profile, results_dir)).read_config().run.outer_iterations
+        except GoalGANError:
+            total = config_of(spec, scale, profile).run.outer_iterations
         if len(rows) and rows["outer_iteration"].max() < total:
             out[f"{spec.task}/{spec.method}/seed_{spec.seed}"] = f"{int(rows['outer_iteration'].max())}/{total}"
     return out

@@ -1,7 +1,8 @@
 """Figures from results tables: axes in, axes out; one palette keyed by method.
 
 Colours follow the paper's figures (matplotlib tab10): Goal GAN red, uniform sampling green.
-Curves are means over seeds with seeded 95% bootstrap bands (stats.bootstrap_ci).
+Curves are means over seeds with a band: seeded 95% bootstrap from 5 seeds on, else the seeds' range
+(stats.mean_and_band).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pandas as pd  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from goalgan_core.methods import METHOD_SPECS  # noqa: E402
-from goalgan_core.study.stats import bootstrap_ci  # noqa: E402
+from goalgan_core.study.stats import mean_and_band  # noqa: E402
 
 METHOD_COLOURS = {spec.name: spec.colour for spec in METHOD_SPECS}
 """One colour per method, the paper's where it has one (``goalgan_core.methods``)."""
@@ -23,7 +24,8 @@ METHOD_LABELS = {spec.name: spec.legend for spec in METHOD_SPECS}
 """Legend names of the paper's figures."""
 METHOD_ORDER = [spec.name for spec in METHOD_SPECS]
 """Legend order: Goal GAN first, then its variants, the baselines, the oracle last (as the paper's legends)."""
-CI_METHOD = "mean over seeds, 95% percentile bootstrap over seeds (2000 resamples, random_state=0)"
+CI_METHOD = ("mean over seeds; band: with 5 or more seeds the 95% percentile bootstrap over seeds (2000 resamples, "
+             "random_state=0), with 2-4 seeds their range (min to max)")
 
 
 def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:
@@ -32,7 +34,7 @@ def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:
 
 
 def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, marker: str | None = None) -> None:
-    """One line (mean over seeds) and bootstrap band per method, over the x values every seed reached;
+    """One line (mean over seeds) and band (``mean_and_band``) per method, over the x values every seed reached;
     methods in ``METHOD_ORDER`` (others after them, in the frame's order)."""
     groups = dict(tuple(frame.groupby("method", sort=False)))
     rank = {m: i for i, m in enumerate(METHOD_ORDER)}
@@ -40,7 +42,7 @@ def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, m
         group = groups[method]
         scores, x = _pivot(group, "coverage", x_column)
         keep = ~np.isnan(scores).any(axis=0)
-        mean, lo, hi = bootstrap_ci(scores[:, keep])
+        mean, lo, hi = mean_and_band(scores[:, keep])
         colour = METHOD_COLOURS.get(method)
         label = METHOD_LABELS.get(method, method) + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
         ax.plot(x[keep], mean, color=colour, marker=marker, label=label)

@@ -125,7 +125,7 @@ SUMMARY_KEY = ["profile", "task", "method"]
 
 
 def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """Final coverage per task and method of one profile's runs: mean, 95% bootstrap CI,
+    """Final coverage per task and method of one profile's runs: mean, interval (``stats.mean_and_interval``),
     per-seed values and the mean wall time of a run (text cells, as SUMMARY.md shows them)."""
     from goalgan_core.study.stats import mean_and_interval
 
@@ -136,13 +136,13 @@ def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
         mean, interval = mean_and_interval(group["coverage"].to_numpy(), 3)
         rows.append({"profile": profile, "task": task, "method": method,
                      "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
-                     "95% CI": str(interval or "- (one seed)"),
+                     "interval": str(interval or "- (one seed)"),
                      "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
                      "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
     return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
 
 
-SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "95% CI", "per seed", "wall time per run (s)"]
+SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "wall time per run (s)"]
 
 
 def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
@@ -159,8 +159,9 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
     for profile in sorted(table["profile"].unique(), key=lambda p: (p != "code", p)):
         rows = table[table["profile"] == profile].sort_values(["task", "method"])
         lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
-                 "Generated from the runs in the results tree; mean over seeds with a 95% "
-                 "percentile bootstrap interval (2000 resamples, random_state=0).", "",
+                 "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
+                 "on the 95% percentile bootstrap interval (2000 resamples, random_state=0), with 2-4 seeds "
+                 "their range.", "",
                  "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
         lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
                   for _, r in rows.iterrows()]

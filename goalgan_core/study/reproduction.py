@@ -51,13 +51,80 @@ def _last_mean(sub: pd.DataFrame, wanted: int) -> str:
     return f"{float(np.mean(per_seed)):.2f}"
 
 
+COMPARISONS = {
+    # the paper's Ant Maze order at 300 (Fig. 2): Goal GAN > SAGG-RIAC ~ self-play > uniform > uniform + L2
+    "A4": [("goal-gan", "sagg-riac"), ("goal-gan", "self-play"), ("sagg-riac", "uniform"),
+           ("self-play", "uniform"), ("uniform", "uniform-l2")],
+    "A5": ("oracle", "goal-gan"),  # the oracle within the tolerance of Goal GAN up to the row's iteration
+    "F4": ("self-play", "goal-gan"),
+}
+"""Rows that compare methods' curves: ``_compare`` computes them from the runs."""
+
+ORDER_ALSO_AT = 150
+"""A4 is judged at the row's iteration and here (half the paper's budget)."""
+
+
+def _mean_curve(metrics: pd.DataFrame, method: str) -> pd.Series:
+    """Mean coverage over seeds per outer iteration that every seed of the method reached."""
+    table = metrics[metrics["method"] == method].pivot_table(index="outer_iteration", columns="seed", values="coverage")
+    return table.dropna().mean(axis=1)
+
+
+def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, str]:
+    """A4: each pair of the paper's order, at the row's iteration and at ``ORDER_ALSO_AT`` (or the
+    last iteration both methods' seeds reached, marked); 'yes' where all pairs hold. A5 / F4: the
+    largest gap |method - Goal GAN| between the mean curves over the iterations both reached up to
+    the row's iteration; 'yes' where it is within the tolerance."""
+    wanted = int(row["iteration"])
+    spec = COMPARISONS[row["check"]]
+    if isinstance(spec, tuple):
+        a, b = (_mean_curve(metrics, m) for m in spec)
+        common = a.index.intersection(b.index)
+        common = common[common <= wanted]
+        if not len(common):
+            return "no runs", None, ""
+        gap = (a[common] - b[common]).abs()
+        above = float((a[common] >= b[common]).mean())
+        tol = float(row["tolerance"])
+        text = (f"largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations 0-{int(common.max())}; "
+                f"{spec[0]} >= {spec[1]} at {100 * above:.0f}% of them")
+        return text, None, "yes" if gap.max() <= tol else "no"
+    curves = {m: _mean_curve(metrics, m) for m in {m for pair in spec for m in pair}}
+    missing = sorted(m for m, c in curves.items() if c.empty)
+    pairs = [(hi, lo) for hi, lo in spec if hi not in missing and lo not in missing]
+    parts, holds, judged_at = [], [], set()
+    for at in (wanted, ORDER_ALSO_AT):
+        if not pairs:
+            break
+        it = int(min([at] + [curves[m].index.max() for pair in pairs for m in pair]))
+        if it in judged_at:
+            continue
+        judged_at.add(it)
+        checks = []
+        for hi, lo in pairs:
+            x, y = curves[hi].loc[:it].iloc[-1], curves[lo].loc[:it].iloc[-1]
+            holds.append(bool(x > y))
+            checks.append(f"{hi} > {lo} {'holds' if x > y else 'fails'} ({x:.2f} vs {y:.2f})")
+        parts.append(f"at {at}{'' if it == at else f' (iter {it})'}: " + ", ".join(checks))
+    if missing:
+        parts.append(f"not judged, no runs: {', '.join(missing)}")
+    ok = "-" if missing or not holds else ("yes" if all(holds) else "no")
+    return "; ".join(parts), None, ok
+
+
+SNAPSHOT_COLUMNS = {"S1": "goals/n_regions"}
+"""Snapshot rows whose target is not coverage: SAGG-RIAC's number of regions (supp. Fig. 14)."""
+
+
 def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, str]:
     """Our value for one target row: text for the table, the mean (None if not measurable) and
     the low-noise mean of the last iterations ('' where the row has none)."""
-    if row["method"] == "ordering" or pd.isna(row["target"]):
-        return "not computed by the report (compare the curves in fig02)", None, ""
     if metrics.empty:
         return "no runs", None, ""
+    if row["check"] in COMPARISONS:
+        return _compare(metrics[metrics["env"] == row["env"]], row)
+    if row["method"] == "ordering" or pd.isna(row["target"]):
+        return "not computed by the report (compare the curves in fig02)", None, ""
     sub = metrics[metrics["env"] == row["env"]]
     if row["method"] != "all":  # 'all': every method's runs (initial coverage)
         sub = sub[sub["method"] == row["method"]]
@@ -71,11 +138,13 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
         return f"max coverage per seed: {', '.join(f'{v:.2f}' for v in best)} (seeds {seeds})", float(best.min()), ""
     if "|" in str(row["iteration"]):  # single-seed snapshots: the first seed at each iteration
         run = sub[sub["seed"] == sub["seed"].min()]
+        column = SNAPSHOT_COLUMNS.get(row["check"], "coverage")
         parts = []
         for wanted in (int(i) for i in str(row["iteration"]).split("|")):
             at = run[run["outer_iteration"] <= wanted]
             it = int(at["outer_iteration"].max())
-            parts.append(f"{float(at.loc[at['outer_iteration'].idxmax(), 'coverage']):.2f}"
+            value = float(at.loc[at["outer_iteration"].idxmax(), column])
+            parts.append((f"{value:.0f}" if column != "coverage" else f"{value:.2f}")
                          + ("" if it == wanted else f" (iter {it})"))
         return f"seed {int(run['seed'].iloc[0])}: " + " / ".join(parts), None, ""
     wanted = int(row["iteration"])
@@ -127,6 +196,8 @@ def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("su
         for p in profiles:
             text, mean, last = _measure(runs[p], row)
             ok = verdict(row, mean) if simple or row["check"] == "M1" else "-"
+            if row["check"] in COMPARISONS:  # _compare gives its verdict in place of the 'last' column
+                ok, last = (last or "-"), ""
             rows.append({**paper, "profile": p, "ours": text, "last": last, "ok": ok, "measured": text != "no runs"})
     return pd.DataFrame(rows)
 
@@ -151,7 +222,8 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
     lines = [f"# Reproduction report ({scale} scale)", "",
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
              "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
-             "bootstrap CI, 2000 resamples; one seed: its value] at the paper's iteration, or at the last "
+             "bootstrap CI, 2000 resamples, from 5 seeds on; 2-4 seeds: their range; one seed: its value] at the "
+             "paper's iteration, or at the last "
              f"iteration the runs reached (marked). 'last {LAST}' = the mean over seeds of each seed's mean "
              f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "
              "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = "

@@ -36,9 +36,27 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
     return point, np.quantile(boots, alpha, axis=0), np.quantile(boots, 1 - alpha, axis=0)
 
 
+MIN_SEEDS_FOR_CI = 5
+"""Below this many seeds a report states the seeds' range, not a bootstrap interval: a
+percentile bootstrap over two seeds is just [min, max], and over a few it is little more."""
+
+
+def mean_and_band(scores: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over runs per column and its band: the 95% bootstrap interval (``bootstrap_ci``)
+    from ``MIN_SEEDS_FOR_CI`` runs on, else the runs' range (min, max)."""
+    scores = np.atleast_2d(np.asarray(scores, dtype=np.float64))
+    if scores.shape[0] >= MIN_SEEDS_FOR_CI:
+        return bootstrap_ci(scores)
+    return scores.mean(axis=0), scores.min(axis=0), scores.max(axis=0)
+
+
 def mean_and_interval(values: np.ndarray, digits: int) -> tuple[float, str | None]:
-    """Mean over seeds of one number per seed and its bootstrap interval as text ("[lo, hi]"),
-    or None from a single seed, whose collapsed interval would read as certainty."""
-    mean, lo, hi = bootstrap_ci(np.asarray(values, dtype=np.float64)[:, None])
-    interval = f"[{lo[0]:.{digits}f}, {hi[0]:.{digits}f}]" if len(values) > 1 else None
-    return float(mean[0]), interval
+    """Mean over seeds of one number per seed and its band as text: "[lo, hi]" (95% bootstrap
+    interval) from ``MIN_SEEDS_FOR_CI`` seeds on, "range [min, max]" below, None from a single
+    seed, whose collapsed interval would read as certainty."""
+    values = np.asarray(values, dtype=np.float64)
+    mean, lo, hi = mean_and_band(values[:, None])
+    if len(values) < 2:
+        return float(mean[0]), None
+    prefix = "" if len(values) >= MIN_SEEDS_FOR_CI else "range "
+    return float(mean[0]), f"{prefix}[{lo[0]:.{digits}f}, {hi[0]:.{digits}f}]"

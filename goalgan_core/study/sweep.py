@@ -514,21 +514,28 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
     return table, float(table["projected_s"].sum()) if len(table) else 0.0
 
 
-def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], float]:
-    """Seconds per outer iteration of the runs of each (task, method) stored in ``out`` at ``scale``."""
-    measured: dict[tuple[str, str], float] = {}
+def _measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
+    """Per (task, method), from its first run stored in ``out`` at ``scale``: seconds per outer
+    iteration and the env steps of one, split into training, coverage and the method's own."""
+    measured: dict[tuple[str, str], dict] = {}
     for spec in specs:
+        if (spec.task, spec.method) in measured:
+            continue
         metrics = RunStore(run_dir(Path(out), scale, profile, spec)).read_metrics()
         if not metrics.empty and "wall_time_s" in metrics and metrics["outer_iteration"].max() > 0:
-            last = metrics.iloc[-1]
-            measured.setdefault((spec.task, spec.method), last["wall_time_s"] / last["outer_iteration"])
+            last, later = metrics.iloc[-1], metrics[metrics["outer_iteration"] > 0]
+            n = last["outer_iteration"]
+            measured[(spec.task, spec.method)] = {
+                "seconds": last["wall_time_s"] / n,
+                "training": (last["env_steps"] - metrics["env_steps"].iloc[0]) / n,
+                "coverage": float(later["eval_env_steps"].mean()) if "eval_env_steps" in later else 0.0,
+                "teacher": float(later["teacher_env_steps_iter"].mean()) if "teacher_env_steps_iter" in later else 0.0}
     return measured
 
 
-def _measured_at_every_scale(specs: Sequence[RunSpec], profile: str, out: str | Path,
-                             methods: Sequence[str]) -> dict[str, dict[tuple[str, str], float]]:
-    wanted = [replace(s, method=m, seed=seed) for s in specs for m in methods for seed in range(10)]
-    return {scale: _measured_seconds(wanted, scale, profile, out) for scale in SCALES}
+def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], float]:
+    """Seconds per outer iteration of the runs of each (task, method) stored in ``out`` at ``scale``."""
+    return {key: m["seconds"] for key, m in _measured(specs, scale, profile, out).items()}
 
 
 def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
@@ -536,28 +543,36 @@ def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pa
     """Each run's projected seconds per outer iteration and where the number comes from:
 
     * ``measured here``: runs of its task and method at this scale in ``out``;
-    * ``scaled from <scale>``: its method measured at another scale, times the ratio of the two
-      scales' costs for a method measured at both on the task (a method's extra rollouts scale
-      with the budget as the training does), so every Ant method projects its own cost;
+    * ``steps from <scale>``: its method measured at another scale, priced at this scale's
+      seconds per env step of a method measured here on the same task (Goal GAN first): the
+      method's training steps at this scale (its config's TRPO budget), the coverage steps
+      measured here, and its own rollouts per iteration as measured at the other scale (the Ant
+      oracle's labelling settings do not change with the scale; true label's and progress'
+      labelling grows with the goals per iteration, so theirs project low);
     * ``default table``: the task's ``TaskSpec.seconds_per_iteration``.
     """
     from goalgan_core.tasks import task_spec
 
-    methods = sorted({s.method for s in specs} | {"goal-gan", "uniform"})
-    by_scale = _measured_at_every_scale(specs, profile, out, methods)
+    anchors = ("goal-gan", "uniform")
+    wanted = [replace(s, method=m, seed=seed) for s in specs for m in dict.fromkeys((s.method,) + anchors)
+              for seed in range(10)]
+    by_scale = {sc: _measured(wanted, sc, profile, out) for sc in SCALES}
     per_itr, sources = {}, {}
     for spec in specs:
         key = (spec.task, spec.method)
         if key in by_scale[scale]:
-            per_itr[spec], sources[spec] = by_scale[scale][key], "measured here"
+            per_itr[spec], sources[spec] = by_scale[scale][key]["seconds"], "measured here"
             continue
         per_itr[spec], sources[spec] = task_spec(spec.env).seconds_per_iteration, "default table"
-        for other in (s for s in SCALES if s != scale and key in by_scale[s]):
-            anchors = [m for m in methods if (spec.task, m) in by_scale[scale] and (spec.task, m) in by_scale[other]]
-            if anchors:
-                ratio = by_scale[scale][(spec.task, anchors[0])] / by_scale[other][(spec.task, anchors[0])]
-                per_itr[spec], sources[spec] = by_scale[other][key] * ratio, f"scaled from {other}"
-                break
+        anchor = next((by_scale[scale][(spec.task, m)] for m in anchors if (spec.task, m) in by_scale[scale]), None)
+        other = next((sc for sc in SCALES if sc != scale and key in by_scale[sc]), None)
+        if anchor is None or other is None:
+            continue
+        cfg = config_of(spec, scale, profile)
+        training = cfg.trpo.inner_iterations * cfg.trpo.batch_size * (1 if cfg.trpo.batch_unit == "steps" else cfg.env.horizon)
+        steps = training + anchor["coverage"] + by_scale[other][key]["teacher"]
+        per_step = anchor["seconds"] / (anchor["training"] + anchor["coverage"] + anchor["teacher"])
+        per_itr[spec], sources[spec] = per_step * steps, f"steps from {other}"
     return per_itr, sources
 
 
