@@ -273,13 +273,13 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _ant_queue(args: argparse.Namespace) -> int:
-    from goalgan_core.study import ant_queue, sweep
+    from goalgan_core.study import ant_queue
 
     rows = ant_queue.status(args.out)
     if args.status:
         import pandas as pd
 
-        sweep.print_table(pd.DataFrame(rows))
+        print(pd.DataFrame(rows).to_string(index=False), flush=True)
         return 0
     if args.jobs < 1 or args.threads < 1:
         raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")

@@ -1,0 +1,44 @@
+"""The paper-budget Ant queue (study/ant_queue.py) and the per-method costs (study/costs.py)."""
+
+import time
+
+from goalgan_core.cli import main
+from goalgan_core.study import ant_queue
+from goalgan_core.study.costs import method_costs
+
+
+def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_papers_curve_ends(tmp_path):
+    runs = [r["run"] for r in ant_queue.status(tmp_path)]
+    assert runs[:4] == ["ant-maze/sagg-riac/seed_0", "ant-maze/self-play/seed_0", "ant-maze/uniform-l2/seed_0",
+                        "ant-maze/oracle/seed_0"]
+    assert runs[4:12] == [f"{env}/{m}/seed_{s}" for env in ("ant-maze", "free-ant") for m in ("goal-gan", "uniform")
+                          for s in (1, 2)]
+    assert runs[12:15] == ["free-ant/self-play/seed_0", "free-ant/uniform-l2/seed_0", "free-ant/oracle/seed_0"]
+    assert len(runs) == len(set(runs)) == 21 and "free-ant/sagg-riac/seed_0" not in runs
+    totals = {r["run"]: r["total"] for r in ant_queue.status(tmp_path)}
+    assert totals["ant-maze/oracle/seed_0"] == 214 and totals["free-ant/oracle/seed_0"] == 263
+    assert {t for r, t in totals.items() if "oracle" not in r} == {300}
+
+
+def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
+    reports = ant_queue.run_queue(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
+    assert all(not r.done for r in reports) and not any(tmp_path.rglob("config.json"))
+    assert main(["ant-queue", "--out", str(tmp_path), "--status"]) == 0
+    assert "ant-maze/sagg-riac/seed_0" in capsys.readouterr().out
+    assert main(["ant-queue", "--out", str(tmp_path), "--stop-after-minutes", "0"]) == 2
+
+
+def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_methods_own(tmp_path):
+    from goalgan_core.results import RunStore
+
+    for method in ("uniform", "oracle"):
+        assert main(["run", "--env", "point-nd", "--dim", "2", "--method", method, "--scale", "smoke", "--profile",
+                     "code", "--out", str(tmp_path / "smoke/code/point-nd-2" / method / "seed_0"), "--no-progress"]) == 0
+    table = method_costs(tmp_path, "smoke", "code", ["point-nd-2"]).set_index("method")
+    for method in ("uniform", "oracle"):
+        metrics = RunStore(tmp_path / "smoke/code/point-nd-2" / method / "seed_0").read_metrics()
+        later = metrics[metrics["outer_iteration"] > 0]
+        assert table.loc[method, "training_steps"] == later["env_steps"].diff().dropna().mean()
+        assert table.loc[method, "coverage_steps"] == later["eval_env_steps"].mean()
+        assert table.loc[method, "teacher_steps"] == later["teacher_env_steps_iter"].mean()
+    assert table.loc["oracle", "teacher_steps"] > table.loc["uniform", "teacher_steps"]  # its labelling rollouts
