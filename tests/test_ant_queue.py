@@ -1,6 +1,9 @@
-"""The paper-budget Ant queue (study/ant_queue.py) and the per-method costs (study/costs.py)."""
+"""The paper-budget Ant queue (study/ant_queue.py), the per-method costs (study/costs.py) and the
+dry-run projection they feed (sweep.projection)."""
 
 import time
+
+import pytest
 
 from goalgan_core.cli import main
 from goalgan_core.study import ant_queue
@@ -42,3 +45,36 @@ def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_m
         assert table.loc[method, "coverage_steps"] == later["eval_env_steps"].mean()
         assert table.loc[method, "teacher_steps"] == later["teacher_env_steps_iter"].mean()
     assert table.loc["oracle", "teacher_steps"] > table.loc["uniform", "teacher_steps"]  # its labelling rollouts
+
+
+def _fake_run(results, scale, spec, seconds, training, coverage, teacher, iterations=3):
+    """A stored run with hand-set metrics: ``seconds``, training, coverage and teacher steps per
+    outer iteration."""
+    from goalgan_core.results import RunStore
+    from goalgan_core.study import sweep
+
+    store = RunStore(sweep.run_dir(results, scale, "code", spec))
+    store.create(sweep.config_of(spec, scale, "code"), resume=False)
+    store.write_metrics([{"outer_iteration": i, "coverage": 0.1, "env_steps": training * i, "eval_env_steps": coverage,
+                          "teacher_env_steps_iter": teacher if i else 0, "wall_time_s": seconds * i}
+                         for i in range(iterations + 1)])
+
+
+def test_dry_run_prices_a_method_measured_at_another_scale_by_its_env_steps(tmp_path):
+    """Goal GAN measured at the paper scale (60 s for 500 000 training + 100 000 coverage steps:
+    100 us a step); the oracle only at quick, with 1 000 000 steps of its own an iteration. At the
+    paper scale it costs its config's training steps plus Goal GAN's coverage steps plus its own,
+    at 100 us a step."""
+    from goalgan_core.study import sweep
+
+    gan, oracle = sweep.RunSpec("ant-maze", "goal-gan", 0), sweep.RunSpec("ant-maze", "oracle", 0)
+    _fake_run(tmp_path, "paper", gan, 60.0, 500_000, 100_000, 0)
+    _fake_run(tmp_path, "quick", oracle, 190.0, 60_000, 110_000, 1_000_000)
+    table, _ = sweep.dry_run([gan, oracle], "paper", "code", tmp_path)
+    rows = table.set_index("run")
+    cfg = sweep.config_of(oracle, "paper", "code")
+    per_step = 60.0 / 600_000
+    expected = per_step * (cfg.trpo.inner_iterations * cfg.trpo.batch_size + 100_000 + 1_000_000)
+    assert rows.loc["ant-maze/oracle/seed_0", "source"] == "steps from quick"
+    assert rows.loc["ant-maze/oracle/seed_0", "projected_s"] == pytest.approx(cfg.run.outer_iterations * expected)
+    assert rows.loc["ant-maze/goal-gan/seed_0", "source"] == "measured here"

@@ -121,3 +121,36 @@ def test_a_task_object_is_recorded_and_a_resume_needs_the_same(tmp_path):
         goalgan_core.run_experiment(cfg, tmp_path / "r", resume=True)  # without the object: refused
     resumed = goalgan_core.run_experiment(cfg, tmp_path / "r", resume=True, task=make_task(cfg.env, cfg.eval))
     assert list(resumed["outer_iteration"]) == [0, 1, 2, 3, 4]
+
+
+class DenseReachEnv(ReachGoalEnv):
+    """The example env with the reward of Gymnasium-Robotics' *Dense variants: minus the distance."""
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        return -np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+
+
+def test_a_dense_reward_without_a_success_radius_is_a_one_line_error_and_works_with_one():
+    with pytest.raises(ConfigError, match=r"compute_reward is dense \(64 different values over 64 goal pairs\).*"
+                                          r"give epsilon") as err:
+        GymGoalTask(DenseReachEnv, horizon=10)
+    assert "\n" not in str(err.value)
+    task = GymGoalTask(DenseReachEnv, horizon=10, epsilon=0.1)
+    assert task.within_epsilon(np.array([[0.0, 0.0], [0.5, 0.5]]), np.array([[0.05, 0.0], [0.0, 0.0]])).tolist() == \
+        [True, False]
+
+
+def test_an_episode_ends_where_the_env_terminates_it():
+    class FallsOffTheEdge(ReachGoalEnv):  # terminated once x passes 0.1 (two steps of 0.05, then a third)
+        def step(self, action):
+            obs, reward, _, truncated, info = super().step(action)
+            return obs, reward, bool(self.position[0] > 0.1), truncated, info
+
+    task = GymGoalTask(FallsOffTheEdge, horizon=10)
+    state = task.reset_batch(2, np.random.default_rng(0))
+    pushes = np.array([[1.0, 0.0], [-1.0, 0.0]])  # row 0 walks right, row 1 left
+    alive = []
+    for _ in range(3):
+        state, a = task.step_batch(state, pushes)
+        alive.append(a.tolist())
+    assert alive == [[True, True], [True, True], [False, True]]

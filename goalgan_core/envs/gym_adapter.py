@@ -9,9 +9,13 @@ once its episode ended (``end_episodes``) or when a step no longer includes it.
 
 * Success comes from the env's own ``compute_reward``: a goal is reached where the reward equals
   the reward at the goal itself (``compute_reward(g, g)``: 1 for the sparse rewards of
-  Gymnasium-Robotics), or, given ``epsilon``, within that distance.
-* The env's own goal and termination are not ours: the curriculum's goal enters the policy input
-  and the success test, and an episode ends on success or at the horizon.
+  Gymnasium-Robotics), or, given ``epsilon``, within that distance. A dense ``compute_reward``
+  (more than two values over random goal pairs) without ``epsilon`` is a one-line error.
+* The env's own goal is not ours: the curriculum's goal enters the policy input and the success
+  test, and an episode ends on success, at the horizon, or where the env says ``terminated`` (a
+  robot that fell, as the built-in Ant's episodes end). An env that terminates on reaching its
+  own desired goal should run with that off (Gymnasium-Robotics' ``continuing_task=True``, the
+  PointMaze default).
 * Optional hooks, as arguments or as methods of the unwrapped env: ``goal_box() -> (low, high)``,
   ``is_feasible(goals) -> bool array``, ``test_goals() -> array``. Defaults: the desired-goal
   space's bounds (an unbounded space is a one-line error asking for a box), every goal in the
@@ -85,6 +89,8 @@ class GymGoalTask(GoalTask):
         self._feasible = is_feasible or getattr(first, "is_feasible", None)
         self.epsilon = float(epsilon) if epsilon is not None else math.nan
         self._epsilon_given = epsilon is not None
+        if not self._epsilon_given:
+            self._check_sparse(first)
         self._test_goals = test_goals if test_goals is not None else (
             first.test_goals() if callable(getattr(first, "test_goals", None)) else None)
         self.eval_n_goals = eval_n_goals
@@ -119,11 +125,13 @@ class GymGoalTask(GoalTask):
         action = self._action_low + (action + 1.0) * scale  # [-1, 1] to the env's action box
         out = np.empty_like(state)
         copies = state[:, 0].astype(np.int64)
+        alive = np.ones(len(state), dtype=bool)
         for k, copy in enumerate(copies):
-            obs, *_ = self._envs[copy].step(action[k].reshape(self._envs[copy].action_space.shape))
+            obs, _, terminated, _, _ = self._envs[copy].step(action[k].reshape(self._envs[copy].action_space.shape))
             out[k] = self._row(copy, obs)
+            alive[k] = not terminated  # the env ended its episode: the collector ends the row there
         self._live = set(copies.tolist())
-        return out, np.ones(len(state), dtype=bool)
+        return out, alive
 
     # ------------------------------------------------------------------ the GoalTask surface
     def observe(self, state: np.ndarray) -> np.ndarray:
@@ -142,6 +150,18 @@ class GymGoalTask(GoalTask):
         reward = np.asarray(env.compute_reward(flat_a, flat_d, {}), dtype=np.float64)
         at_goal = np.asarray(env.compute_reward(flat_d, flat_d, {}), dtype=np.float64)
         return (reward >= at_goal).reshape(achieved.shape[:-1])
+
+    def _check_sparse(self, env, pairs: int = 64) -> None:
+        """Success from ``compute_reward`` needs a sparse reward (two values: at the goal and not).
+        A dense one (e.g. minus the distance, Gymnasium-Robotics' ``*Dense`` envs) equals its value at
+        the goal only at distance 0, so nothing would ever count as reached: refuse it in one line."""
+        rng = np.random.default_rng(0)
+        goals = rng.uniform(self.goal_low, self.goal_high, size=(2 * pairs, self.goal_dim))
+        rewards = np.asarray(env.compute_reward(goals[:pairs], goals[pairs:], {}), dtype=np.float64)
+        if len(np.unique(np.round(rewards, 12))) > 2:
+            raise ConfigError(f"{self.name}: compute_reward is dense ({len(np.unique(rewards))} different values over "
+                              f"{pairs} goal pairs), so success cannot be read off it; give epsilon (a success "
+                              "radius: GymGoalTask(epsilon=...) or --set env.epsilon=...)")
 
     def is_feasible(self, goals: np.ndarray) -> np.ndarray:
         goals = np.asarray(goals, dtype=np.float64)

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core import numerics
+from goalgan_core.errors import GoalGANError
 from goalgan_core.results import RunStore, machine
 
 MACHINE_COLUMNS = ("wall_time_s",)
@@ -79,7 +80,7 @@ def coverage_spread(run_dir: Path, recomputed: pd.DataFrame) -> Spread:
         try:
             other = RunStore(sibling)
             other_cfg = other.read_config().to_dict()
-        except Exception:  # not a readable run: not part of the spread
+        except GoalGANError:  # not a readable run: not part of the spread
             continue
         other_cfg["run"]["seed"] = cfg["run"]["seed"]
         if other_cfg == cfg:

@@ -501,7 +501,7 @@ def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | 
 def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
             overrides: Optional[dict[str, str]] = None) -> tuple[pd.DataFrame, float]:
     """The run list with each run's state and projected seconds, and the projected total
-    (``seconds_per_iteration``: measured here, scaled from another scale, or the task's table)."""
+    (``projection``: measured here, priced by its env steps from another scale, or the task's table)."""
     per_itr, sources = projection(specs, scale, profile, out)
     rows = []
     for spec in specs:
@@ -531,11 +531,6 @@ def _measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 "coverage": float(later["eval_env_steps"].mean()) if "eval_env_steps" in later else 0.0,
                 "teacher": float(later["teacher_env_steps_iter"].mean()) if "teacher_env_steps_iter" in later else 0.0}
     return measured
-
-
-def _measured_seconds(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], float]:
-    """Seconds per outer iteration of the runs of each (task, method) stored in ``out`` at ``scale``."""
-    return {key: m["seconds"] for key, m in _measured(specs, scale, profile, out).items()}
 
 
 def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
