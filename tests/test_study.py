@@ -54,7 +54,7 @@ def test_reproduction_report_from_real_runs(tmp_path):
     assert f"(seed 0 at iter 4) | {all_iterations.mean():.2f} |" in rows["N4", "uniform", "2"]
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
-    assert "not computed" in next(line for line in report.splitlines() if line.startswith("| A4 "))
+    assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A4 "))  # computed from runs
 
 
 def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_five():

@@ -91,6 +91,8 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
         return text, None, "yes" if gap.max() <= tol else "no"
     curves = {m: _mean_curve(metrics, m) for m in {m for pair in spec for m in pair}}
     missing = sorted(m for m, c in curves.items() if c.empty)
+    if len(missing) == len(curves):
+        return "no runs", None, ""
     pairs = [(hi, lo) for hi, lo in spec if hi not in missing and lo not in missing]
     parts, holds, judged_at = [], [], set()
     for at in (wanted, ORDER_ALSO_AT):
