@@ -146,12 +146,13 @@ def _add_stop_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _stop_condition(args: argparse.Namespace) -> tuple[int | None, float | None]:
     """(until_iteration, deadline as a time.time() value) from the stop arguments."""
-    if args.until_iteration is not None and args.until_iteration < 0:
-        raise ConfigError(f"--until-iteration {args.until_iteration} must be >= 0")
+    until = getattr(args, "until_iteration", None)  # ant-queue has no --until-iteration
+    if until is not None and until < 0:
+        raise ConfigError(f"--until-iteration {until} must be >= 0")
     if args.stop_after_minutes is not None and not args.stop_after_minutes > 0:
         raise ConfigError(f"--stop-after-minutes {args.stop_after_minutes} must be > 0")
     deadline = None if args.stop_after_minutes is None else time.time() + 60.0 * args.stop_after_minutes
-    return args.until_iteration, deadline
+    return until, deadline
 
 
 def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
@@ -283,9 +284,7 @@ def _ant_queue(args: argparse.Namespace) -> int:
         return 0
     if args.jobs < 1 or args.threads < 1:
         raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")
-    if args.stop_after_minutes is not None and not args.stop_after_minutes > 0:
-        raise ConfigError(f"--stop-after-minutes {args.stop_after_minutes} must be > 0")
-    deadline = None if args.stop_after_minutes is None else time.time() + 60.0 * args.stop_after_minutes
+    _, deadline = _stop_condition(args)
     left = sum(r["done"] < r["total"] for r in rows)
     print(f"ant-queue: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
     reports = ant_queue.run_queue(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
@@ -347,8 +346,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     if not runs:
         raise ConfigError("name the run directories to reproduce, --shipped RESULTS for every run of a results "
                           "tree, or --reference RESULTS for its reference runs")
-    if args.until_iteration is not None and args.until_iteration < 0:
-        raise ConfigError(f"--until-iteration {args.until_iteration} must be >= 0")
+    until = getattr(args, "until_iteration", None)  # ant-queue has no --until-iteration
+    if until is not None and until < 0:
+        raise ConfigError(f"--until-iteration {until} must be >= 0")
     differ = 0
     for run in runs:
         out = None if args.out is None else Path(args.out) / "_".join(run.resolve().parts[-5:])

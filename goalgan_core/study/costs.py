@@ -22,28 +22,32 @@ import pandas as pd
 from goalgan_core.results import RunStore
 
 
+def run_costs(path: str | Path) -> dict[str, float] | None:
+    """One stored run's cost per outer iteration after iteration 0: ``seconds`` (wall time),
+    ``training``, ``coverage`` and ``teacher`` (the method's own) env steps; None before its first
+    outer iteration. ``goalgan sweep --dry-run`` projects from the same numbers."""
+    metrics = RunStore(path).read_metrics()
+    if metrics.empty or "wall_time_s" not in metrics or metrics["outer_iteration"].max() < 1:
+        return None
+    later = metrics[metrics["outer_iteration"] > 0]
+    mean = (lambda c: float(later[c].mean())) if len(later) else (lambda c: float("nan"))
+    return {"seconds": float(metrics["wall_time_s"].diff().dropna().mean()),
+            "training": float(later["env_steps"].diff().dropna().mean()) if len(later) > 1 else float("nan"),
+            "coverage": mean("eval_env_steps") if "eval_env_steps" in later else 0.0,
+            "teacher": mean("teacher_env_steps_iter") if "teacher_env_steps_iter" in later else 0.0}
+
+
 def method_costs(results: str | Path, scale: str, profile: str, tasks: Sequence[str]) -> pd.DataFrame:
-    """One row per (task, method): runs, iterations measured, seconds and steps per iteration."""
+    """One row per (task, method): runs, iterations measured, and ``run_costs`` averaged over its runs."""
     rows = []
     for (task, method), paths in _runs_by_method(results, scale, profile, tasks).items():
-        seconds, train, coverage, teacher, iterations = [], [], [], [], 0
-        for path in paths:
-            store = RunStore(path)
-            metrics = store.read_metrics()
-            if len(metrics) < 2:
-                continue
-            later = metrics[metrics["outer_iteration"] > 0]
-            timing = _timing(path)
-            if timing is not None and len(timing) >= 2:
-                seconds.append((timing.iloc[-1] - timing.iloc[0]) / (len(timing) - 1))
-            train.append(later["env_steps"].diff().dropna().mean() if len(later) > 1 else float("nan"))
-            coverage.append(later["eval_env_steps"].mean() if "eval_env_steps" in later else float("nan"))
-            teacher.append(later["teacher_env_steps_iter"].mean() if "teacher_env_steps_iter" in later else 0.0)
-            iterations += len(later)
-        if iterations:
-            rows.append({"task": task, "method": method, "runs": len(train), "iterations": iterations,
-                         "s_per_iteration": _mean(seconds), "training_steps": _mean(train),
-                         "coverage_steps": _mean(coverage), "teacher_steps": _mean(teacher)})
+        costs = [(c, path) for path in paths if (c := run_costs(path)) is not None]
+        if costs:
+            iterations = sum(int(RunStore(p).read_metrics()["outer_iteration"].max()) for _, p in costs)
+            mean = {k: _mean([c[k] for c, _ in costs]) for k in ("seconds", "training", "coverage", "teacher")}
+            rows.append({"task": task, "method": method, "runs": len(costs), "iterations": iterations,
+                         "s_per_iteration": mean["seconds"], "training_steps": mean["training"],
+                         "coverage_steps": mean["coverage"], "teacher_steps": mean["teacher"]})
     return pd.DataFrame(rows)
 
 
@@ -53,14 +57,6 @@ def _runs_by_method(results, scale, profile, tasks) -> dict[tuple[str, str], lis
         for config in sorted((Path(results) / scale / profile / task).glob("*/seed_*/config.json")):
             out.setdefault((task, config.parent.parent.name), []).append(config.parent)
     return dict(sorted(out.items()))
-
-
-def _timing(path: Path) -> pd.Series | None:
-    file = path / "timing.parquet"
-    if not file.exists():
-        return None
-    timing = pd.read_parquet(file)
-    return timing.set_index("outer_iteration")["wall_time_s"].sort_index()
 
 
 def _mean(values: list[float]) -> float:

@@ -515,21 +515,15 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
 
 
 def _measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
-    """Per (task, method), from its first run stored in ``out`` at ``scale``: seconds per outer
-    iteration and the env steps of one, split into training, coverage and the method's own."""
+    """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``."""
+    from goalgan_core.study.costs import run_costs
+
     measured: dict[tuple[str, str], dict] = {}
     for spec in specs:
-        if (spec.task, spec.method) in measured:
-            continue
-        metrics = RunStore(run_dir(Path(out), scale, profile, spec)).read_metrics()
-        if not metrics.empty and "wall_time_s" in metrics and metrics["outer_iteration"].max() > 0:
-            last, later = metrics.iloc[-1], metrics[metrics["outer_iteration"] > 0]
-            n = last["outer_iteration"]
-            measured[(spec.task, spec.method)] = {
-                "seconds": last["wall_time_s"] / n,
-                "training": (last["env_steps"] - metrics["env_steps"].iloc[0]) / n,
-                "coverage": float(later["eval_env_steps"].mean()) if "eval_env_steps" in later else 0.0,
-                "teacher": float(later["teacher_env_steps_iter"].mean()) if "teacher_env_steps_iter" in later else 0.0}
+        if (spec.task, spec.method) not in measured:
+            costs = run_costs(run_dir(Path(out), scale, profile, spec))
+            if costs is not None:
+                measured[(spec.task, spec.method)] = costs
     return measured
 
 
