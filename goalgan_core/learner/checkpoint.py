@@ -35,5 +35,5 @@ def load_policy(run_dir: str | Path, iteration: int | None = None) -> NumpyPolic
         if iteration is None or saved["iteration"] == iteration:
             policy = GaussianMLPPolicy(**saved["spec"])
             policy.load_state_dict(saved["weights"])
-            return NumpyPolicy(policy, make_task(cfg.env, cfg.eval))
+            return NumpyPolicy(policy, make_task(cfg.env, cfg.eval), cfg)
     raise ResultsError(f"{store.dir} has no policy checkpoint{'' if iteration is None else f' for iteration {iteration}'}")

@@ -102,9 +102,35 @@ class NumpyPolicy:
     policy input from them (``GoalTask.observation_input``: the goal and any task extras).
     """
 
-    def __init__(self, policy: GaussianMLPPolicy, task) -> None:
-        self.policy, self.task = policy, task
+    def __init__(self, policy: GaussianMLPPolicy, task, config=None) -> None:
+        self.policy, self.task, self.config = policy, task, config
         self._act = policy.numpy_actor()
+
+    def make_env(self, num_envs: int | None = None, episode: str = "training"):
+        """The gymnasium env this policy trained in: the run's own task and dynamics.
+
+        ``gymnasium.make("goalgan/PointMaze-v0")`` builds the env from the ``EnvConfig``
+        defaults, which are not a run's (the code profile's mazes train at ``accel_max`` 4.8, the
+        N-dim point mass at 2.0), so a policy replayed there sees other dynamics and covers less
+        without any error. This env is built from the run's ``config.json`` instead (any task:
+        built-in, registered, ``module:factory`` or ``gym:``). ``num_envs`` gives the batched
+        ``GoalGANVectorEnv``; ``episode="evaluation"`` truncates at the coverage evaluation's
+        episode length (``env.eval_horizon``) rather than the training one.
+        """
+        from dataclasses import replace
+
+        from goalgan_core.envs.gym_env import GoalGANEnv, GoalGANVectorEnv
+        from goalgan_core.tasks import make_task
+
+        if self.config is None:
+            raise ValueError("this policy does not know its run's config; load it with goalgan_core.load_policy(run_dir)")
+        if episode not in ("training", "evaluation"):
+            raise ValueError(f"episode={episode!r}: use 'training' or 'evaluation'")
+        env = self.config.env
+        if episode == "evaluation":
+            env = replace(env, horizon=env.eval_horizon)
+        task = make_task(env, self.config.eval)
+        return GoalGANEnv(task=task) if num_envs is None else GoalGANVectorEnv(num_envs, task=task)
 
     def act(self, observation: np.ndarray, goal: np.ndarray, deterministic: bool = True,
             rng: np.random.Generator | None = None) -> np.ndarray:
