@@ -30,8 +30,8 @@ class ReachGoalEnv(gymnasium.Env):
 
     def step(self, action):
         self.position = np.clip(self.position + 0.05 * np.clip(action, -1, 1), -1, 1)
-        reward = float(self.compute_reward(self.position, self.goal, {}))
-        return self._obs(), reward, reward > 0, False, {"is_success": reward > 0}
+        reward = float(self.compute_reward(self.position, self.goal, {}))  # continuing: the episode goes on
+        return self._obs(), reward, False, False, {"is_success": reward > 0}
 
     def compute_reward(self, achieved_goal, desired_goal, info):
         return (np.linalg.norm(achieved_goal - desired_goal, axis=-1) < 0.1).astype(np.float64)

@@ -9,9 +9,12 @@ import sys
 import time
 from typing import Sequence
 
-from goalgan_core.config import ENVS, METHODS, PROFILES, SCALES
+from goalgan_core.config import DEFAULT_PROFILE, ENVS, METHODS, PROFILES, SCALES
 from goalgan_core.errors import ConfigError, GoalGANError
 from goalgan_core.interrupts import sigterm_interrupts
+
+PROFILE_HELP = (f"hyperparameters: code (the authors' code) or supplement (the paper's supplement); default "
+                f"{DEFAULT_PROFILE}, the profile of every committed figure, report and shipped run")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,8 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--method", default="goal-gan", choices=METHODS, help="goal generator")
     run.add_argument("--seed", type=int, default=0, help="random seed")
     run.add_argument("--scale", default="quick", choices=SCALES, help="budget: smoke (seconds), quick (minutes), paper")
-    run.add_argument("--profile", default="supplement", choices=PROFILES,
-                     help="hyperparameters: supplement (paper's supplement) or code (authors' code)")
+    run.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
     run.add_argument("--dim", type=int, default=None, help="dimension N (point-nd only)")
     run.add_argument("--maze-file", default=None, help="maze text file (env maze only)")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -46,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     study = sub.add_parser("study", help="run a point-mass grid (envs x methods x seeds) and draw quick-look figures "
                                          "(the paper's figures: goalgan figures)")
     study.add_argument("--scale", default="quick", choices=SCALES)
-    study.add_argument("--profile", default="supplement", choices=PROFILES)
+    study.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
     study.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     study.add_argument("--methods", nargs="+", default=["goal-gan", "uniform"], choices=METHODS,
                        help="goal generators to run (default: goal-gan uniform)")
@@ -61,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--seeds", default="0", help="seeds: 0-9, 0,3,7 or 4")
     sweep.add_argument("--dims", type=int, nargs="+", default=[2, 3, 4, 5, 6], help="point-nd dimensions")
     sweep.add_argument("--scale", default="quick", choices=SCALES)
-    sweep.add_argument("--profile", default="supplement", choices=PROFILES)
+    sweep.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
     sweep.add_argument("--out", required=True, help="results tree (finished runs skipped, interrupted ones resumed)")
     sweep.add_argument("--executor", default="local", choices=("local", "ray"))
     sweep.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time (default: the cores)")
@@ -92,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--method", default="goal-gan", choices=METHODS)
     conf.add_argument("--seed", type=int, default=0)
     conf.add_argument("--scale", default="quick", choices=SCALES)
-    conf.add_argument("--profile", default="supplement", choices=PROFILES)
+    conf.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
     conf.add_argument("--dim", type=int, default=None)
     conf.add_argument("--maze-file", default=None)
     conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")

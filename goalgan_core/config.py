@@ -23,6 +23,9 @@ ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-ma
 METHODS = tuple(spec.name for spec in METHOD_SPECS)
 """Goal generators of the paper (``goalgan_core.methods``; ``goals.GENERATORS`` builds them)."""
 PROFILES = ("supplement", "code")
+DEFAULT_PROFILE = "code"
+"""The profile of every committed run, figure and report, so a command without ``--profile`` gives
+numbers that match the pages (the supplement's values differ: docs/profiles.md)."""
 SCALES = ("smoke", "quick", "paper")
 
 

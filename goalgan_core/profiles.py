@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Optional
 
-from goalgan_core.config import PROFILES, SCALES, ExperimentConfig, resolve_key
+from goalgan_core.config import DEFAULT_PROFILE, PROFILES, SCALES, ExperimentConfig, resolve_key
 from goalgan_core.tasks import ANT_FAMILIES, BUILTIN_TASKS, FAMILIES, check_env, task_spec
 from goalgan_core.errors import ConfigError
 
@@ -268,7 +268,7 @@ def build_config(
     method: str = "goal-gan",
     seed: int = 0,
     scale: str = "quick",
-    profile: str = "supplement",
+    profile: str = DEFAULT_PROFILE,
     dim: Optional[int] = None,
     maze_file: Optional[str] = None,
     overrides: Optional[dict[str, str]] = None,

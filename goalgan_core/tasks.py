@@ -25,7 +25,7 @@ from typing import Any, Callable, Optional
 from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.base import GoalTask
 from goalgan_core.envs.registry import BUILDERS
-from goalgan_core.errors import ConfigError
+from goalgan_core.errors import ConfigError, GoalGANError
 
 FAMILIES = ("maze", "point-nd", "ant-maze", "free-ant", "generic")
 """Rows of the profile tables (``profiles.PROFILE_TABLES``): the point-mass mazes, the N-dim point
@@ -136,7 +136,19 @@ def check_env(env: EnvConfig) -> TaskSpec:
 
 
 def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
-    """Build the batched task an ``EnvConfig`` names: built-in, registered, plugin or gymnasium."""
-    task = check_env(env).factory(env, evaluation or EvalConfig())
+    """Build the batched task an ``EnvConfig`` names: built-in, registered, plugin or gymnasium.
+    A user's factory that raises is a one-line error naming the task (a built-in's is a bug: its
+    traceback is kept)."""
+    spec = check_env(env)
+    if spec in BUILTIN_TASKS:
+        task = spec.factory(env, evaluation or EvalConfig())
+    else:
+        try:
+            task = spec.factory(env, evaluation or EvalConfig())
+        except GoalGANError:
+            raise
+        except Exception as err:
+            detail = " ".join(str(err).split()) or "no message"
+            raise ConfigError(f"env {env.name!r}: its factory raised {type(err).__name__} ({detail})") from None
     task.only_feasible = env.only_feasible
     return task

@@ -110,7 +110,7 @@ def test_sagg_update_inserts_reached_points_and_goals_in_episode_order():
 
 
 def test_sagg_riac_splits_during_a_run_and_stores_regions(tmp_path):
-    cfg = build_config("point-nd", "sagg-riac", seed=0, scale="smoke", dim=2)
+    cfg = build_config("point-nd", "sagg-riac", seed=0, scale="smoke", profile="supplement", dim=2)
     df = run_experiment(cfg, tmp_path / "run")
     assert df["goals/n_regions"].iloc[-1] > 1
     regions = RunStore(tmp_path / "run").read_arrays("teacher", cfg.run.outer_iterations)
@@ -235,7 +235,7 @@ def test_method_switches_are_in_the_config_and_conflicts_fail():
     assert build_config("point-maze", "goal-gan-true-label", scale="smoke").goals.label_source == "rollouts"
     code = build_config("point-maze", "sagg-riac", scale="quick", profile="code").sagg
     assert (code.gmax, code.competence, code.interest, code.mode3_sigma) == (500, "success", "rllab_compat", 0.1)
-    supp = build_config("point-maze", "sagg-riac", scale="quick").sagg
+    supp = build_config("point-maze", "sagg-riac", scale="quick", profile="supplement").sagg
     assert (supp.gmax, supp.competence, supp.interest) == (100, "distance_ratio", "window")
     with pytest.raises(ConfigError, match="goal-gan-true-label"):
         build_config("point-maze", "goal-gan-true-label", overrides={"goals.label_source": "trpo"})
@@ -248,7 +248,7 @@ def test_method_switches_are_in_the_config_and_conflicts_fail():
 # ---------------------------------------------------------------- every method through the one loop
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_runs_on_the_n_dim_point_mass(method):
-    df = run_experiment(build_config("point-nd", method, seed=0, scale="smoke", dim=2))
+    df = run_experiment(build_config("point-nd", method, seed=0, scale="smoke", profile="supplement", dim=2))
     assert len(df) == 5 and df["coverage"].between(0, 1).all() and (df["env_steps"].diff().iloc[1:] > 0).all()
     teacher = df["teacher_env_steps_iter"].iloc[1:]
     if method in ("oracle", "goal-gan-true-label", "goal-gan-progress", "self-play"):

@@ -40,11 +40,21 @@ def _value(cfg, key):
 
 
 @pytest.mark.parametrize("env", ["point-maze", "multi-path-maze", "free-ant", "ant-maze"])
-def test_supplement_profile_is_the_default_and_gives_what_the_supplement_states(env):
-    cfg = build_config(env, scale="paper")
+def test_supplement_profile_gives_what_the_supplement_states(env):
+    cfg = build_config(env, scale="paper", profile="supplement")
     assert cfg.run.profile == "supplement"
     assert {k: _value(cfg, k) for k in SUPPLEMENT_STATES} == SUPPLEMENT_STATES
     assert cfg.goals.replay_radius is None  # novelty radius = the success epsilon
+
+
+def test_the_default_profile_is_the_one_the_shipped_runs_used():
+    """A command without --profile must give the numbers of the committed figures and reports."""
+    import json
+    from pathlib import Path
+
+    shipped = {json.loads(p.read_text())["config"]["run"]["profile"]
+               for p in (Path(__file__).parents[1] / "results" / "quick").rglob("config.json")}
+    assert shipped == {build_config("point-maze").run.profile}
 
 
 @pytest.mark.parametrize("env", sorted(CODE_LAUNCHERS))

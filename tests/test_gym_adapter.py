@@ -154,3 +154,93 @@ def test_an_episode_ends_where_the_env_terminates_it():
         state, a = task.step_batch(state, pushes)
         alive.append(a.tolist())
     assert alive == [[True, True], [True, True], [False, True]]
+
+
+class DenseReachWithSuccessTest(DenseReachEnv):
+    """A dense reward plus the success test behind ``info["is_success"]``, named as Gymnasium-Robotics'
+    robot envs name it (``_is_success``): success is within 0.2 here, not the README env's 0.1."""
+
+    def _is_success(self, achieved_goal, desired_goal):
+        return np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1) < 0.2
+
+
+def test_the_envs_own_success_test_is_used_where_the_reward_is_dense():
+    task = GymGoalTask(DenseReachWithSuccessTest, horizon=10)
+    achieved = np.array([[0.15, 0.0], [0.25, 0.0], [0.0, 0.0]])
+    assert task.within_epsilon(achieved, np.zeros((3, 2))).tolist() == [True, False, True]
+    given = GymGoalTask(DenseReachEnv, horizon=10, is_success=lambda a, d: np.abs(a - d).max(axis=-1) < 0.3)
+    assert given.within_epsilon(achieved, np.zeros((3, 2))).tolist() == [True, True, True]
+    radius = GymGoalTask(DenseReachWithSuccessTest, horizon=10, epsilon=0.1)  # a given radius comes first
+    assert radius.within_epsilon(achieved, np.zeros((3, 2))).tolist() == [False, False, True]
+
+
+def _register(env_id, entry_point):
+    import gymnasium
+
+    if env_id not in gymnasium.registry:
+        gymnasium.register(env_id, entry_point=entry_point, max_episode_steps=40)
+
+
+def test_a_registered_gymnasium_env_runs_through_gym_routes(tmp_path, capsys):
+    """``--env gym:ENV_ID`` end to end on a registered goal env with a bounded goal space (our
+    U-maze through the adapter), and ``gym:module:ENV_ID``, which imports the module that
+    registers the id."""
+    out = tmp_path / "gym"
+    assert main(["run", "--env", "gym:goalgan/PointMaze-v0", "--method", "uniform", "--scale", "smoke",
+                 "--set", "run.outer_iterations=1", "--out", str(out), "--no-progress"]) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["env"]["name"] == "gym:goalgan/PointMaze-v0"
+    assert config["env"]["horizon"] == 400  # the registration's max_episode_steps
+    metrics = pd.read_parquet(out / "metrics.parquet")
+    assert list(metrics["outer_iteration"]) == [0, 1] and metrics["env_steps"].iloc[-1] > 0
+    # gym:module:ENV_ID: the id exists only once the module is imported
+    import gymnasium
+
+    gymnasium.registry.pop("ReachGoalRegistered-v0", None)
+    sys.modules.pop("tests_reach_registration", None)
+    module = tmp_path / "tests_reach_registration.py"
+    module.write_text("import gymnasium\nfrom examples.reach_goal_env import ReachGoalEnv\n"
+                      "gymnasium.register('ReachGoalRegistered-v0', entry_point=ReachGoalEnv, max_episode_steps=30)\n")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        cfg = goalgan_core.build_config("gym:tests_reach_registration:ReachGoalRegistered-v0", "uniform",
+                                        scale="smoke", overrides={"run.outer_iterations": "1"})
+        assert cfg.env.horizon == 30
+        metrics = goalgan_core.run_experiment(cfg, tmp_path / "module")
+        assert list(metrics["outer_iteration"]) == [0, 1]
+    finally:
+        sys.path.remove(str(tmp_path))
+
+
+class NoRewardEnv(ReachGoalEnv):
+    compute_reward = None
+
+
+@pytest.mark.parametrize("env, message", [
+    ("gym:UnboundedReach-v0", "desired-goal space is unbounded; give the goal box"),
+    ("gym:NoRewardReach-v0", "has no compute_reward(achieved_goal, desired_goal, info); give epsilon"),
+    ("gym:no_such_module_here:Reach-v0", "cannot import 'no_such_module_here'"),
+    ("gym:NotRegistered-v0", "env 'gym:NotRegistered-v0': Environment `NotRegistered` doesn't exist"),
+    ("raising_factory:make_task", "its factory raised RuntimeError (the robot is not plugged in (second line))"),
+])
+def test_what_a_gym_route_cannot_use_is_a_one_line_error(env, message, tmp_path, capsys):
+    from gymnasium import spaces
+
+    class UnboundedReach(ReachGoalEnv):
+        def __init__(self):
+            super().__init__()
+            box = spaces.Box(-np.inf, np.inf, (2,))
+            self.observation_space = spaces.Dict({"observation": box, "achieved_goal": box, "desired_goal": box})
+
+    _register("UnboundedReach-v0", UnboundedReach)
+    _register("NoRewardReach-v0", NoRewardEnv)
+    (tmp_path / "raising_factory.py").write_text(
+        "def make_task(env_cfg, eval_cfg):\n    raise RuntimeError('the robot is not plugged in\\n(second line)')\n")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        code = main(["run", "--env", env, "--scale", "smoke", "--out", str(tmp_path / "r"), "--no-progress"])
+    finally:
+        sys.path.remove(str(tmp_path))
+        sys.modules.pop("raising_factory", None)
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and message in err and "\n" not in err

@@ -7,17 +7,22 @@ the env; a row of the task state is [copy id, observation, achieved goal], so th
 restart, subset and step rows as it does for the built-in tasks. Copies are reused: one is free
 once its episode ended (``end_episodes``) or when a step no longer includes it.
 
-* Success comes from the env's own ``compute_reward``: a goal is reached where the reward equals
-  the reward at the goal itself (``compute_reward(g, g)``: 1 for the sparse rewards of
-  Gymnasium-Robotics), or, given ``epsilon``, within that distance. A dense ``compute_reward``
-  (more than two values over random goal pairs) without ``epsilon`` is a one-line error.
+* Success, in this order: within ``epsilon`` where one is given; else the env's own success
+  test, ``is_success(achieved_goal, desired_goal)`` (an argument, or a method of the unwrapped env;
+  Gymnasium-Robotics' robot envs have it as ``_is_success``, the function behind their
+  ``info["is_success"]``); else the env's ``compute_reward`` where it is sparse: a goal is reached
+  where the reward equals its value at the goal itself (``compute_reward(g, g)``). The
+  ``info["is_success"]`` of a step cannot be read directly: it reports on the env's own desired
+  goal, not the curriculum's. A dense ``compute_reward`` (more than two values over random goal
+  pairs, e.g. minus the distance) with none of these would never count a success: a one-line error.
 * The env's own goal is not ours: the curriculum's goal enters the policy input and the success
   test, and an episode ends on success, at the horizon, or where the env says ``terminated`` (a
   robot that fell, as the built-in Ant's episodes end). An env that terminates on reaching its
   own desired goal should run with that off (Gymnasium-Robotics' ``continuing_task=True``, the
   PointMaze default).
 * Optional hooks, as arguments or as methods of the unwrapped env: ``goal_box() -> (low, high)``,
-  ``is_feasible(goals) -> bool array``, ``test_goals() -> array``. Defaults: the desired-goal
+  ``is_feasible(goals) -> bool array``, ``is_success(achieved, desired) -> bool array``,
+  ``test_goals() -> array``. Defaults: the desired-goal
   space's bounds (an unbounded space is a one-line error asking for a box), every goal in the
   box feasible, and a uniform grid over the box (``eval.n_goals`` points, feasible ones only).
 
@@ -55,6 +60,7 @@ class GymGoalTask(GoalTask):
                  goal_low: Optional[np.ndarray] = None, goal_high: Optional[np.ndarray] = None,
                  is_feasible: Optional[Callable[[np.ndarray], np.ndarray]] = None,
                  test_goals: Optional[np.ndarray] = None, epsilon: Optional[float] = None,
+                 is_success: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None,
                  eval_n_goals: int = 100, env_kwargs: Optional[dict[str, Any]] = None, name: str | None = None,
                  max_slots: int = MAX_SLOTS) -> None:
         self._make = (lambda: _make_env(env, dict(env_kwargs or {}))) if isinstance(env, str) else env
@@ -65,9 +71,11 @@ class GymGoalTask(GoalTask):
         if not isinstance(space, gymnasium.spaces.Dict) or any(k not in space.spaces for k in keys):
             raise ConfigError(f"{self.name}: not a goal env: its observations must be a Dict with "
                               f"{', '.join(keys)}")
-        if not callable(getattr(first, "compute_reward", None)) and epsilon is None:
+        self._is_success = None if epsilon is not None else (
+            is_success or _method(first, "is_success") or _method(first, "_is_success"))
+        if not callable(getattr(first, "compute_reward", None)) and epsilon is None and self._is_success is None:
             raise ConfigError(f"{self.name}: the env has no compute_reward(achieved_goal, desired_goal, info); "
-                              f"give epsilon (a success radius) instead")
+                              f"give epsilon (a success radius) or is_success(achieved, desired) instead")
         self._envs = [first]
         self._live: set[int] = set()
         self.obs_dim = int(np.prod(space["observation"].shape))
@@ -89,7 +97,7 @@ class GymGoalTask(GoalTask):
         self._feasible = is_feasible or getattr(first, "is_feasible", None)
         self.epsilon = float(epsilon) if epsilon is not None else math.nan
         self._epsilon_given = epsilon is not None
-        if not self._epsilon_given:
+        if not self._epsilon_given and self._is_success is None:
             self._check_sparse(first)
         self._test_goals = test_goals if test_goals is not None else (
             first.test_goals() if callable(getattr(first, "test_goals", None)) else None)
@@ -147,6 +155,8 @@ class GymGoalTask(GoalTask):
         desired = np.broadcast_to(np.asarray(desired, dtype=np.float64), achieved.shape)
         env = self._envs[0]
         flat_a, flat_d = achieved.reshape(-1, self.goal_dim), desired.reshape(-1, self.goal_dim)
+        if self._is_success is not None:
+            return np.asarray(self._is_success(flat_a, flat_d), dtype=bool).reshape(achieved.shape[:-1])
         reward = np.asarray(env.compute_reward(flat_a, flat_d, {}), dtype=np.float64)
         at_goal = np.asarray(env.compute_reward(flat_d, flat_d, {}), dtype=np.float64)
         return (reward >= at_goal).reshape(achieved.shape[:-1])
@@ -161,7 +171,8 @@ class GymGoalTask(GoalTask):
         if len(np.unique(np.round(rewards, 12))) > 2:
             raise ConfigError(f"{self.name}: compute_reward is dense ({len(np.unique(rewards))} different values over "
                               f"{pairs} goal pairs), so success cannot be read off it; give epsilon (a success "
-                              "radius: GymGoalTask(epsilon=...) or --set env.epsilon=...)")
+                              "radius: GymGoalTask(epsilon=...) or --set env.epsilon=...) or the env's "
+                              "is_success(achieved, desired)")
 
     def is_feasible(self, goals: np.ndarray) -> np.ndarray:
         goals = np.asarray(goals, dtype=np.float64)
@@ -177,6 +188,11 @@ class GymGoalTask(GoalTask):
         axes = [np.linspace(lo, hi, 2 * per_axis + 1)[1::2] for lo, hi in zip(self.goal_low, self.goal_high)]
         grid = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
         return grid[self.is_feasible(grid)]
+
+
+def _method(env, name: str):
+    found = getattr(env, name, None)
+    return found if callable(found) else None
 
 
 def resolve_gym_id(env_id: str) -> str:
