@@ -13,7 +13,8 @@
     sb3    - sb3-contrib TRPO on our single gymnasium env (observation + goal flattened)
 
 Run: ``make bench`` (installs the bench extra) or ``python benchmarks/run.py [--quick]``.
-Prints one line per measurement and the ratios; writes benchmarks/results.json.
+Prints one line per measurement and the ratios; writes benchmarks/results.json (not with
+--quick, a check that it runs, which leaves out the sb3-contrib baseline where it is not installed).
 """
 
 from __future__ import annotations
@@ -140,6 +141,12 @@ class _FlatGoalObs(gymnasium.ObservationWrapper):
         return np.concatenate([obs["observation"], obs["desired_goal"]]).astype(np.float32)
 
 
+def sb3_installed() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("sb3_contrib") is not None
+
+
 def trpo_sb3(iterations: int, steps: int) -> float:
     from sb3_contrib import TRPO
 
@@ -169,7 +176,12 @@ def main() -> None:
         for backend in ("numpy", "torch"):
             results[f"policy_forward_{backend}_{rows}_rows_us"] = policy_forward_us(rows, backend)
     results["trpo_ours_s"] = trpo_ours(trpo_iters, trpo_steps)
-    results["trpo_sb3_contrib_s"] = trpo_sb3(trpo_iters, trpo_steps)
+    if sb3_installed():
+        results["trpo_sb3_contrib_s"] = trpo_sb3(trpo_iters, trpo_steps)
+    elif args.quick:
+        print("sb3-contrib is not installed: the TRPO baseline is left out of this check (make bench installs it)")
+    else:
+        raise SystemExit("benchmarks/run.py: sb3-contrib is not installed; install the bench extra (make bench)")
     ratios = {
         "collect_ours_vs_gymnasium_robotics": results["collect_ours_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
         "collect_ours_128_slots_vs_gymnasium_robotics": results["collect_ours_128_slots_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
@@ -177,8 +189,9 @@ def main() -> None:
         "gym_adapter_pointmaze_vs_gymnasium_robotics": results["collect_gym_adapter_pointmaze_steps_per_s"] / results["collect_gymnasium_robotics_steps_per_s"],
         "forward_128_rows_torch_over_numpy": results["policy_forward_torch_128_rows_us"] / results["policy_forward_numpy_128_rows_us"],
         "forward_2000_rows_numpy_over_torch": results["policy_forward_numpy_2000_rows_us"] / results["policy_forward_torch_2000_rows_us"],
-        "trpo_sb3_contrib_time_over_ours": results["trpo_sb3_contrib_s"] / results["trpo_ours_s"],
     }
+    if "trpo_sb3_contrib_s" in results:
+        ratios["trpo_sb3_contrib_time_over_ours"] = results["trpo_sb3_contrib_s"] / results["trpo_ours_s"]
     for key, value in results.items():
         print(f"{key:45s} {value:14.1f}")
     for key, value in ratios.items():
@@ -186,7 +199,8 @@ def main() -> None:
     out = {"results": results, "ratios": ratios, "sizes": {"episodes": episodes, "gym_steps": gym_steps,
            "trpo_iterations": trpo_iters, "trpo_steps": trpo_steps, "hidden": HIDDEN},
            "machine": platform.platform(), "python": platform.python_version(), "torch": torch.__version__}
-    Path(__file__).with_name("results.json").write_text(json.dumps(out, indent=2))
+    if not args.quick:
+        Path(__file__).with_name("results.json").write_text(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":

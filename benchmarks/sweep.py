@@ -14,7 +14,8 @@ outer iteration: collecting K seeds' episodes in one collector call (K x the slo
 and one TRPO step over K x the rows vs K steps (an upper bound for stacked per-seed policies,
 whose Fisher products cost the same FLOPs).
 
-Run: ``python benchmarks/sweep.py`` (also part of ``make bench``); writes benchmarks/sweep_results.json.
+Run: ``python benchmarks/sweep.py [--quick]`` (also part of ``make bench``); writes
+benchmarks/sweep_results.json (not with --quick, which only checks that it runs).
 """
 
 from __future__ import annotations
@@ -65,18 +66,23 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--quick", action="store_true", help="smoke scale, 1 iteration, 2 seeds (a check that it "
+                                                             "runs; writes nothing)")
     args = parser.parse_args()
+    if args.quick:
+        args.iterations, args.seeds = 1, 2
+    scale = "smoke" if args.quick else "paper"
     pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     torch.set_num_threads(1)
     overrides = {"run.outer_iterations": str(args.iterations)}
-    cfg = build_config("point-maze", "goal-gan", 0, "paper", "code", overrides=overrides)
+    cfg = build_config("point-maze", "goal-gan", 0, scale, "code", overrides=overrides)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         run_experiment(cfg, Path(tmp) / "single")
         single = time.perf_counter() - start
         specs = [RunSpec("point-maze", "goal-gan", s) for s in range(args.seeds)]
         start = time.perf_counter()
-        report = run_sweep(specs, "paper", "code", Path(tmp) / "sweep", jobs=args.jobs, progress=False,
+        report = run_sweep(specs, scale, "code", Path(tmp) / "sweep", jobs=args.jobs, progress=False,
                            log=lambda _: None, overrides=overrides)
         sweep = time.perf_counter() - start
     assert len(report.done) == args.seeds and not report.failed
@@ -84,13 +90,15 @@ def main() -> None:
     projected_10 = 10 * per_seed / args.iterations * PAPER_ITERATIONS
     results = {"single_run_s": single, "sweep_s": sweep, "per_seed_s": per_seed,
                "per_seed_over_single": per_seed / single,
-               "projected_10_seeds_paper_budget_min": projected_10 / 60, **batching_gain(4)}
+               "projected_10_seeds_paper_budget_min": projected_10 / 60,
+               **batching_gain(2 if args.quick else 4, 2000 if args.quick else 20000)}
     for key, value in results.items():
         print(f"{key:40s} {value:10.2f}")
     out = {"results": results, "iterations": args.iterations, "seeds": args.seeds, "jobs": args.jobs,
            "config": "point-maze goal-gan, code profile, paper per-iteration budget", "machine": platform.platform(),
            "cpus": os.cpu_count(), "torch": torch.__version__}
-    Path(__file__).with_name("sweep_results.json").write_text(json.dumps(out, indent=2))
+    if not args.quick:
+        Path(__file__).with_name("sweep_results.json").write_text(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":
