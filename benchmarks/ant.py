@@ -39,7 +39,7 @@ import numpy as np
 import torch
 
 from goalgan_core.config import EnvConfig
-from goalgan_core.envs import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.envs.ant import CTRL_LIMIT
 from goalgan_core.threads import THREADS_VAR, pin_blas, run_threads
 from goalgan_core.learner.policy import GaussianMLPPolicy
@@ -54,7 +54,7 @@ def free_ant(threads: int | None = None, contact_forces: bool = False):
     if threads is not None:
         os.environ[THREADS_VAR] = str(threads)
     try:
-        return builtin_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400, contact_forces=contact_forces))
+        return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400, contact_forces=contact_forces))
     finally:
         os.environ.pop(THREADS_VAR, None)
 

@@ -33,7 +33,7 @@ import torch
 from goalgan_core.threads import pin_blas
 from goalgan_core.config import EnvConfig
 from goalgan_core.profiles import build_config
-from goalgan_core.envs import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.experiment import Experiment
 from goalgan_core.learner.policy import GaussianMLPPolicy
 from goalgan_core.rollouts import GoalSchedule, collect
@@ -42,7 +42,7 @@ HIDDEN = (64, 64)
 
 
 def collection_ours(n_episodes: int, n_slots: int) -> float:
-    task = builtin_task(EnvConfig(name="point-maze"))
+    task = make_task(EnvConfig(name="point-maze"))
     policy = GaussianMLPPolicy(task.obs_dim + task.goal_dim, task.action_dim, HIDDEN)
     rng = np.random.default_rng(0)
     goals = task.sample_feasible(n_episodes, rng)

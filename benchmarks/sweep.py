@@ -35,7 +35,8 @@ from goalgan_core.threads import pin_blas
 from goalgan_core.experiment import Experiment, run_experiment
 from goalgan_core.rollouts import GoalSchedule, collect
 from goalgan_core.profiles import build_config
-from goalgan_core.study.sweep import RunSpec, run_sweep
+from goalgan_core.study.grid import RunSpec
+from goalgan_core.study.sweep import run_sweep
 
 PAPER_ITERATIONS = 300
 

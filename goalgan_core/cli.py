@@ -9,9 +9,10 @@ import sys
 import time
 from typing import Sequence
 
-from goalgan_core.config import DEFAULT_PROFILE, ENVS, METHODS, PROFILES, SCALES
+from goalgan_core.config import DEFAULT_PROFILE, METHODS, PROFILES, SCALES
 from goalgan_core.errors import ConfigError, GoalGANError
 from goalgan_core.interrupts import sigterm_interrupts
+from goalgan_core.tasks import TASKS
 
 PROFILE_HELP = (f"hyperparameters: code (the authors' code) or supplement (the paper's supplement); default "
                 f"{DEFAULT_PROFILE}, the profile of every committed figure, report and shipped run")
@@ -28,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     run = sub.add_parser("run", help="train one run (one env, method and seed) into a run directory")
     run.add_argument("--env", required=True, metavar="TASK",
-                     help=f"task: {', '.join(ENVS)}; or module:factory (a GoalTask factory of yours), "
+                     help=f"task: {', '.join(TASKS)}; or module:factory (a GoalTask factory of yours), "
                           f"gym:ENV_ID (a gymnasium goal env, gym:module:ENV_ID imports module first)")
     run.add_argument("--method", default="goal-gan", choices=METHODS, help="goal generator")
     run.add_argument("--seed", type=int, default=0, help="random seed")
@@ -232,12 +233,13 @@ def _study(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from goalgan_core.study.figures import write_reports
-    from goalgan_core.study.pointmass import load_study, point_mass_figures, point_mass_specs, run_study
+    from goalgan_core.study.pointmass import point_mass_figures, point_mass_specs, run_study
+    from goalgan_core.study.results_tree import load_runs
 
     specs = point_mass_specs(args.seeds, args.methods, args.dims)
     print(f"point-mass study: {len(specs)} runs at {args.scale} scale ({args.profile} profile), {args.jobs} at a time")
     failures = run_study(specs, args.scale, args.profile, Path(args.results), args.jobs)
-    metrics = load_study(specs, args.scale, args.profile, Path(args.results))
+    metrics = load_runs(args.results, args.scale, args.profile, runs=specs)
     for path in point_mass_figures(metrics, args.scale, args.profile, Path(args.results), Path(args.figures)):
         print(f"wrote {path}")
     write_reports(Path(args.results), args.scale, Path(args.figures))
@@ -247,13 +249,13 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from goalgan_core.study import sweep
+    from goalgan_core.study import budget, grid, sweep
 
-    specs = sweep.expand_grid(args.envs, args.methods, sweep.parse_seeds(args.seeds), args.dims)
+    specs = grid.expand_grid(args.envs, args.methods, grid.parse_seeds(args.seeds), args.dims)
     overrides = _parse_overrides(args.overrides)
     if args.dry_run:
-        table, total = sweep.dry_run(specs, args.scale, args.profile, args.out, overrides)
-        sweep.print_table(table)
+        table, total = budget.dry_run(specs, args.scale, args.profile, args.out, overrides)
+        budget.print_table(table)
         print(f"{len(specs)} runs, {int((table['state'] == 'done').sum())} done; projected {total / 3600:.2f} h of "
               f"one core, about {total / 3600 / max(1, args.jobs):.2f} h with {args.jobs} jobs")
         return 0
@@ -267,7 +269,7 @@ def _sweep(args: argparse.Namespace) -> int:
                              progress=not args.no_progress, overrides=overrides, threads=args.threads,
                              until_iteration=until, deadline=deadline)
     print(f"\nbudget ({time.perf_counter() - start:.0f} s wall for this sweep):")
-    sweep.print_table(sweep.budget_table(specs, args.scale, args.profile, args.out))
+    budget.print_table(budget.budget_table(specs, args.scale, args.profile, args.out))
     print(f"{len(report.done)} run, {len(report.stopped)} stopped by the stop condition (continue: the same "
           f"command), {len(report.skipped)} already complete, {len(report.failed)} failed")
     for spec, error in report.failed:

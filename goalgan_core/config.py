@@ -18,8 +18,6 @@ from typing import Any, Callable, ClassVar, Optional
 from goalgan_core.errors import ConfigError
 from goalgan_core.methods import METHOD_SPECS
 
-ENVS = ("point-maze", "multi-path-maze", "maze", "point-nd", "free-ant", "ant-maze")
-"""The built-in tasks (``goalgan_core.tasks``; user tasks: register_task, module:factory, gym:ENV_ID)."""
 METHODS = tuple(spec.name for spec in METHOD_SPECS)
 """Goal generators of the paper (``goalgan_core.methods``; ``goals.GENERATORS`` builds them)."""
 PROFILES = ("supplement", "code")
@@ -175,8 +173,10 @@ class TRPOConfig(Section):
     inner_iterations: int = knob(5, at_least(1))
     """TRPO iterations per outer iteration ('update_policy')."""
     n_envs: int = knob(128, at_least(1))
-    """Episodes stepped side by side in the batched collector (speed only, not results-relevant
-    beyond the random stream)."""
+    """Episodes stepped side by side in the batched collector. It changes results: it decides
+    which goal each slot's episodes get and the order in which the random stream is drawn, so a
+    run is reproducible for its own n_envs and another value is another run (of the same
+    distribution). Larger is faster, up to the batch's episode count."""
     overshoot: str = knob("slots", one_of("slots", "episode"))
     """How a 'steps' batch ends. 'slots': episodes start while fewer than batch_size steps were
     taken (up to one partial episode per slot over the budget); 'episode': they start only while
@@ -395,10 +395,11 @@ class RunConfig(Section):
     """Outer iterations (the x-axis of every learning curve)."""
     checkpoint_every: int = knob(10, at_least(1))
     """Keep a policy checkpoint every this many outer iterations (and at the last one)."""
-    profile: str = knob("supplement", one_of(*PROFILES))
-    """Hyperparameter profile the config was built from (informational)."""
-    scale: str = knob("paper", one_of(*SCALES))
-    """Budget scale the config was built from (informational)."""
+    profile: str = knob("none", one_of("none", *PROFILES))
+    """Hyperparameter profile the config was built from (informational); 'none': the field
+    defaults of ``ExperimentConfig()``, which are neither profile's (``build_config`` applies one)."""
+    scale: str = knob("none", one_of("none", *SCALES))
+    """Budget scale the config was built from (informational); 'none': no scale applied."""
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ import dataclasses
 from typing import Any, Optional
 
 from goalgan_core.config import DEFAULT_PROFILE, PROFILES, SCALES, ExperimentConfig, resolve_key
-from goalgan_core.tasks import ANT_FAMILIES, BUILTIN_TASKS, FAMILIES, check_env, task_spec
+from goalgan_core.tasks import ANT_FAMILIES, BUILTIN_TASKS, FAMILIES, TaskSpec, check_env, task_spec
 from goalgan_core.errors import ConfigError
 
 _SUPPLEMENT = {
@@ -116,10 +116,9 @@ def family_values(profile: str, family: str) -> dict[str, Any]:
     return dict(PROFILE_TABLES[profile][family])
 
 
-def profile_values(profile: str, env: str) -> dict[str, Any]:
+def profile_values(profile: str, spec: TaskSpec) -> dict[str, Any]:
     """Algorithmic values of a profile for a task, as dotted keys: the row of its family, then
     the task's own ``defaults``."""
-    spec = task_spec(env)
     return {**family_values(profile, spec.family), **spec.defaults}
 
 
@@ -157,9 +156,9 @@ free cell of the Ant Maze (70) and at least 40 kept, 300 candidates and 50 kept 
 a fixed policy std there), and 3 TRPO iterations per outer iteration on both."""
 
 
-def method_values(method: str, profile: str, env: str) -> dict[str, Any]:
+def method_values(method: str, profile: str, spec: TaskSpec) -> dict[str, Any]:
     """Values a method implies (``METHOD_SWITCHES``) and its settings under a profile."""
-    family = task_spec(env).family
+    family = spec.family
     values = dict(METHOD_SWITCHES.get(method, {}))
     values.update(BASELINE_TABLES[profile].get(family, {}).get(method, {}))
     if method == "sagg-riac":
@@ -200,67 +199,79 @@ runs were; 100 is the least its learning curves (supp. Fig. 12) can span; ``--sc
 300 (the point-maze launcher's)."""
 
 
-def scale_values(scale: str, env: str, base: dict[str, Any]) -> dict[str, Any]:
-    """Budget overrides of a scale, given the profile values ``base`` (batch unit matters)."""
-    episodes = base.get("trpo.batch_unit", "episodes") == "episodes"
-    spec = task_spec(env)
-    family = spec.family
-    if family in ANT_FAMILIES and scale in ("quick", "smoke"):
-        return ant_scale_values(scale, episodes, base)
-    if scale == "paper":
-        return {"run.outer_iterations": 100 if family == "point-nd" else 300}
-    if scale == "quick" and spec.paper_budget_at_quick:
-        return {"run.outer_iterations": spec.paper_budget_at_quick}
-    if scale == "quick":
+def _capped(key: str, cap: int):
+    """The profile's value of ``key``, at most ``cap``."""
+    return lambda base: min(int(base[key]), cap)
+
+
+def _per_batch_unit(episodes: int, steps: int):
+    """A TRPO batch size for batches counted in episodes or in env steps (the profile's unit)."""
+    return lambda base: episodes if base.get("trpo.batch_unit", "episodes") == "episodes" else steps
+
+
+SCALE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
+    "paper": {
+        "point-nd": {"run.outer_iterations": 100},
+        "default": {"run.outer_iterations": 300},
+    },
+    "quick": {
         # Same batches as the profile (smaller ones leave too few goals attempted twice to label);
         # fewer outer iterations, GAN iterations and replay insertions.
-        return {
-            "run.outer_iterations": 60,
-            "goals.gan_iterations": min(int(base["goals.gan_iterations"]), 100),
-            "goals.pretrain_iterations": min(int(base["goals.pretrain_iterations"]), 100),
-            "goals.init_states": 5000,
-            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 2000),
-            "run.checkpoint_every": 10,
-        }
-    if scale == "smoke":
-        return {
-            "run.outer_iterations": 4,
-            "trpo.inner_iterations": 2,
-            "trpo.batch_size": 30 if episodes else 6000,
-            "goals.n_new_goals": 40, "goals.n_old_goals": 20,
-            "goals.gan_iterations": 30, "goals.pretrain_iterations": 30,
-            "goals.init_states": 1000,
-            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 500),
-            "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2,
-            "run.checkpoint_every": 2,
+        "default": {
+            "run.outer_iterations": 60, "goals.gan_iterations": _capped("goals.gan_iterations", 100),
+            "goals.pretrain_iterations": _capped("goals.pretrain_iterations", 100), "goals.init_states": 5000,
+            "goals.replay_on_policy": _capped("goals.replay_on_policy", 2000), "run.checkpoint_every": 10,
+        },
+        # TRPO batches of 20 000 steps instead of the code's 100 000 (the supplement's 100 episodes
+        # kept), and 60 GAN + 30 replay goals per outer iteration instead of 200 + 100, so that the
+        # ~250 episodes of an outer iteration still attempt each goal about 3 times (with 300 goals
+        # most were attempted once and stayed unlabelled: docs/tasks.md); 40 outer iterations, 100
+        # GAN iterations, 128 episodes side by side.
+        "ant": {
+            "run.outer_iterations": 40, "trpo.batch_size": _per_batch_unit(100, 20000), "trpo.n_envs": 128,
+            "goals.n_new_goals": 60, "goals.n_old_goals": 30, "goals.gan_iterations": 100,
+            "goals.pretrain_iterations": 100, "goals.init_states": 5000, "run.checkpoint_every": 5,
+        },
+    },
+    "smoke": {
+        "default": {
+            "run.outer_iterations": 4, "trpo.inner_iterations": 2, "trpo.batch_size": _per_batch_unit(30, 6000),
+            "goals.n_new_goals": 40, "goals.n_old_goals": 20, "goals.gan_iterations": 30,
+            "goals.pretrain_iterations": 30, "goals.init_states": 1000,
+            "goals.replay_on_policy": _capped("goals.replay_on_policy", 500),
+            "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2, "run.checkpoint_every": 2,
             "oracle.candidates": 40, "oracle.keep": 10, "oracle.max_rounds": 3,
             "sagg.n_goals": 60, "sagg.gmax": 20, "sagg.zeta": 20, "selfplay.n_goals": 40,
-        }
-    raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
-
-
-def ant_scale_values(scale: str, episodes: bool, base: dict[str, Any]) -> dict[str, Any]:
-    """Budgets of the Ant tasks at the reduced scales (``paper`` is the same as for every task).
-
-    ``quick``: TRPO batches of 20 000 steps instead of the code's 100 000 (the supplement's 100
-    episodes are kept), and 60 GAN + 30 replay goals per outer iteration instead of 200 + 100, so
-    that the ~250 episodes of an outer iteration still attempt each goal about 3 times (with 300
-    goals most were attempted once and stayed unlabelled: measured, README); 40 outer iterations,
-    100 GAN iterations, 128 episodes side by side. ``smoke``: 100-step episodes, tiny batches.
-    """
-    if scale == "quick":
-        return {"run.outer_iterations": 40, "trpo.batch_size": 100 if episodes else 20000, "trpo.n_envs": 128,
-                "goals.n_new_goals": 60, "goals.n_old_goals": 30,
-                "goals.gan_iterations": 100, "goals.pretrain_iterations": 100, "goals.init_states": 5000,
-                "run.checkpoint_every": 5}
-    return {"run.outer_iterations": 3, "trpo.inner_iterations": 2, "trpo.batch_size": 8 if episodes else 1500,
-            "env.horizon": 100, "env.eval_horizon": 100,
-            "goals.n_new_goals": 20, "goals.n_old_goals": 10, "goals.gan_iterations": 20,
-            "goals.pretrain_iterations": 20, "goals.init_states": 500,
-            "goals.replay_on_policy": min(int(base["goals.replay_on_policy"]), 200),
+        },
+        # 100-step episodes, tiny batches
+        "ant": {
+            "run.outer_iterations": 3, "trpo.inner_iterations": 2, "trpo.batch_size": _per_batch_unit(8, 1500),
+            "env.horizon": 100, "env.eval_horizon": 100, "goals.n_new_goals": 20, "goals.n_old_goals": 10,
+            "goals.gan_iterations": 20, "goals.pretrain_iterations": 20, "goals.init_states": 500,
+            "goals.replay_on_policy": _capped("goals.replay_on_policy", 200),
             "eval.cell_resolution": 1, "eval.n_goals": 16, "eval.n_rollouts": 1, "run.checkpoint_every": 1,
             "oracle.candidates": 20, "oracle.keep": 5, "oracle.max_rounds": 2,
-            "sagg.n_goals": 30, "sagg.gmax": 10, "sagg.zeta": 10, "selfplay.n_goals": 20}
+            "sagg.n_goals": 30, "sagg.gmax": 10, "sagg.zeta": 10, "selfplay.n_goals": 20,
+        },
+    },
+}
+"""The budget of each scale, a row per group of tasks: ``ant`` (both Ant tasks, at the reduced
+scales; at ``paper`` they run as every task does), ``point-nd`` (its paper budget is the paper's
+100 outer iterations) and ``default``. A value is a number, or a function of the profile's values
+(a cap on them, or a batch size for the profile's batch unit). At ``quick``, a task with
+``TaskSpec.paper_budget_at_quick`` keeps the profile's per-iteration budget for that many outer
+iterations instead (``PAPER_BUDGET_AT_QUICK``)."""
+
+
+def scale_values(scale: str, spec: TaskSpec, base: dict[str, Any]) -> dict[str, Any]:
+    """Budget overrides of a scale for a task (``SCALE_TABLES``), given the profile values ``base``."""
+    if scale not in SCALE_TABLES:
+        raise ConfigError(f"scale {scale!r} is unknown; choose one of {', '.join(SCALES)}")
+    if scale == "quick" and spec.paper_budget_at_quick:
+        return {"run.outer_iterations": spec.paper_budget_at_quick}
+    rows = SCALE_TABLES[scale]
+    row = rows["ant"] if spec.family in ANT_FAMILIES and "ant" in rows else rows.get(spec.family, rows["default"])
+    return {key: value(base) if callable(value) else value for key, value in row.items()}
 
 
 def build_config(
@@ -273,7 +284,9 @@ def build_config(
     maze_file: Optional[str] = None,
     overrides: Optional[dict[str, str]] = None,
 ) -> ExperimentConfig:
-    """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config."""
+    """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config.
+    The task's spec is looked up once (a ``gym:`` or ``module:factory`` task resolves its id or
+    imports its module there) and passed down."""
     spec = task_spec(env)
     if profile not in PROFILES:
         raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
@@ -283,9 +296,9 @@ def build_config(
         raise ConfigError(f"--dim is only for env point-nd (got env {env!r}); drop --dim")
     if maze_file is not None and not spec.takes_maze_file:
         raise ConfigError(f"--maze-file is only for envs 'maze' and 'ant-maze' (got env {env!r}); use --env maze")
-    values = profile_values(profile, env)
-    values.update(method_values(method, profile, env))
-    values.update(scale_values(scale, env, values))
+    values = profile_values(profile, spec)
+    values.update(method_values(method, profile, spec))
+    values.update(scale_values(scale, spec, values))
     values.update({"env.name": env, "run.method": method, "run.seed": seed,
                    "run.scale": scale, "run.profile": profile})
     if dim is not None:
@@ -300,7 +313,7 @@ def build_config(
         section, name, _ = resolve_key(key)
         data[section][name] = text  # from_dict coerces it to the field's type
     cfg = ExperimentConfig.from_dict(data)
-    check_env(cfg.env)
+    check_env(cfg.env, spec)
     return cfg
 
 

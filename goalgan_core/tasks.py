@@ -4,7 +4,7 @@ A ``TaskSpec`` says how to build a task (``factory(env_cfg, eval_cfg) -> GoalTas
 profile table fills its hyperparameters (``family``), which arguments it takes, its budget rules
 and the cost estimate a sweep's ``--dry-run`` uses. ``make_task``, the profiles and
 ``goalgan sweep`` read it, so adding a task means adding one spec (and, for a built-in with a
-gymnasium id, its line in ``envs.registry.ENV_IDS``).
+gymnasium id, its line in ``envs.builtins.ENV_IDS``).
 
 Users add tasks three ways; each is recorded in ``config.json`` as ``env.name``, so a resumed run,
 a sweep worker or a Ray task builds the same task again:
@@ -24,7 +24,7 @@ from typing import Any, Callable, Optional
 
 from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.base import GoalTask
-from goalgan_core.envs.registry import BUILDERS
+from goalgan_core.envs.builtins import BUILDERS
 from goalgan_core.errors import ConfigError, GoalGANError
 
 FAMILIES = ("maze", "point-nd", "ant-maze", "free-ant", "generic")
@@ -123,9 +123,10 @@ def _gym_spec(name: str) -> TaskSpec:
                     seconds_per_iteration=30.0)
 
 
-def check_env(env: EnvConfig) -> TaskSpec:
-    """The checks of an ``EnvConfig`` that need its task's spec; returns the spec."""
-    spec = task_spec(env.name)
+def check_env(env: EnvConfig, spec: Optional[TaskSpec] = None) -> TaskSpec:
+    """The checks of an ``EnvConfig`` that need its task's spec (looked up unless given); returns
+    the spec."""
+    spec = spec or task_spec(env.name)
     if spec.needs_maze_file and env.maze_file is None:
         raise ConfigError(f"env {env.name!r} needs a maze file; pass --maze-file FILE")
     if env.maze_file is not None and not spec.takes_maze_file:

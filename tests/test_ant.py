@@ -11,7 +11,7 @@ from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.ant import INIT_QPOS, AntTask, build_spec, quat_to_matrix, wall_boxes
 from goalgan_core.envs.maps import U_MAZE
 from goalgan_core.envs.maze import parse_maze
-from goalgan_core.envs.registry import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.profiles import build_config
 from goalgan_core.tasks import check_env
 from goalgan_core.errors import ConfigError
@@ -20,12 +20,12 @@ from goalgan_core.results import RunStore
 
 @pytest.fixture(scope="module")
 def free_ant():
-    return builtin_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400))
+    return make_task(EnvConfig(name="free-ant", horizon=500, eval_horizon=400))
 
 
 @pytest.fixture(scope="module")
 def ant_maze():
-    return builtin_task(EnvConfig(name="ant-maze", horizon=500, eval_horizon=400))
+    return make_task(EnvConfig(name="ant-maze", horizon=500, eval_horizon=400))
 
 
 def test_model_matches_the_rllab_ant():
@@ -162,6 +162,7 @@ def test_falling_over_ends_the_episode(free_ant):
     assert not alive[0]
 
 
+@pytest.mark.slow
 def test_ant_smoke_runs_spend_their_batch_budget_and_are_deterministic(tmp_path, capsys):
     for env in ("free-ant", "ant-maze"):
         outs = []
@@ -186,6 +187,7 @@ def test_ant_smoke_runs_spend_their_batch_budget_and_are_deterministic(tmp_path,
         assert a.equals(b)
 
 
+@pytest.mark.slow
 def test_ant_config_errors_are_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.txt"
     bad.write_text("#####\n#S.x#\n#####\n")
@@ -203,7 +205,7 @@ def test_ant_config_errors_are_one_line(tmp_path, capsys):
 def test_ant_maze_from_a_user_maze_file(tmp_path):
     path = tmp_path / "corridor.txt"
     path.write_text("cell_size = 3.0\n#####\n#S..#\n#####\n")
-    task = builtin_task(EnvConfig(name="ant-maze", maze_file=str(path), horizon=50, eval_horizon=50),
+    task = make_task(EnvConfig(name="ant-maze", maze_file=str(path), horizon=50, eval_horizon=50),
                      EvalConfig(cell_resolution=2))
     assert task.name == "ant-corridor"
     assert len(task.test_goals()) == 12 and task.is_feasible(np.array([[6.0, 0.0]]))[0]
@@ -237,6 +239,7 @@ def test_registered_ant_envs_make_vectors(tmp_path):
     assert reward.shape == (3,) and info["is_success"].shape == (3,)
 
 
+@pytest.mark.slow
 def test_bad_physics_threads_variable_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("GOALGAN_THREADS", "two")
     assert main(["run", "--env", "free-ant", "--scale", "smoke", "--out", str(tmp_path / "r")]) == 2
@@ -269,7 +272,7 @@ def test_contact_forces_are_observed_on_request_and_leave_the_physics_alone(rng)
     feet = [touch.model.body(f"foot_{k}").id for k in range(1, 5)]
     assert (np.abs(forces[feet]).sum(axis=1) > 0).all()
     cfg = EnvConfig(name="ant-maze", contact_forces=True)
-    assert builtin_task(cfg).obs_dim == 131
+    assert make_task(cfg).obs_dim == 131
     with pytest.raises(ConfigError, match="contact_forces"):
         check_env(EnvConfig(name="point-maze", contact_forces=True))
     with pytest.raises(ConfigError, match="contact_forces"):
@@ -282,6 +285,7 @@ TEACHER_ROLLOUTS = ("oracle", "goal-gan-true-label", "goal-gan-progress", "self-
 """Methods that roll out episodes of their own (labels, candidates, Alice): docs/methods.md."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env", ["ant-maze", "free-ant"])
 @pytest.mark.parametrize("method", ANT_METHODS_WITHOUT_OTHER_ANT_TESTS)
 def test_every_method_runs_on_both_ant_tasks_within_its_budget(method, env):

@@ -1,5 +1,5 @@
 """The paper-budget Ant queue (study/ant_queue.py), the per-method costs (study/costs.py) and the
-dry-run projection they feed (sweep.projection)."""
+dry-run projection they feed (budget.projection)."""
 
 import time
 
@@ -23,6 +23,7 @@ def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_pape
     assert {t for r, t in totals.items() if "oracle" not in r} == {300}
 
 
+@pytest.mark.slow
 def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
     reports = ant_queue.run_queue(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
     assert all(not r.done for r in reports) and not any(tmp_path.rglob("config.json"))
@@ -31,6 +32,7 @@ def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
     assert main(["ant-queue", "--out", str(tmp_path), "--stop-after-minutes", "0"]) == 2
 
 
+@pytest.mark.slow
 def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_methods_own(tmp_path):
     from goalgan_core.results import RunStore
 
@@ -51,10 +53,11 @@ def _fake_run(results, scale, spec, seconds, training, coverage, teacher, iterat
     """A stored run with hand-set metrics: ``seconds``, training, coverage and teacher steps per
     outer iteration."""
     from goalgan_core.results import RunStore
-    from goalgan_core.study import sweep
+    from goalgan_core.study.grid import config_of
+    from goalgan_core.study.results_tree import run_path
 
-    store = RunStore(sweep.run_dir(results, scale, "code", spec))
-    store.create(sweep.config_of(spec, scale, "code"), resume=False)
+    store = RunStore(run_path(results, scale, "code", spec))
+    store.create(config_of(spec, scale, "code"), resume=False)
     store.write_metrics([{"outer_iteration": i, "coverage": 0.1, "env_steps": training * i, "eval_env_steps": coverage,
                           "teacher_env_steps_iter": teacher if i else 0, "wall_time_s": seconds * i}
                          for i in range(iterations + 1)])
@@ -65,14 +68,15 @@ def test_dry_run_prices_a_method_measured_at_another_scale_by_its_env_steps(tmp_
     100 us a step); the oracle only at quick, with 1 000 000 steps of its own an iteration. At the
     paper scale it costs its config's training steps plus Goal GAN's coverage steps plus its own,
     at 100 us a step."""
-    from goalgan_core.study import sweep
+    from goalgan_core.study.budget import dry_run
+    from goalgan_core.study.grid import RunSpec, config_of
 
-    gan, oracle = sweep.RunSpec("ant-maze", "goal-gan", 0), sweep.RunSpec("ant-maze", "oracle", 0)
+    gan, oracle = RunSpec("ant-maze", "goal-gan", 0), RunSpec("ant-maze", "oracle", 0)
     _fake_run(tmp_path, "paper", gan, 60.0, 500_000, 100_000, 0)
     _fake_run(tmp_path, "quick", oracle, 190.0, 60_000, 110_000, 1_000_000)
-    table, _ = sweep.dry_run([gan, oracle], "paper", "code", tmp_path)
+    table, _ = dry_run([gan, oracle], "paper", "code", tmp_path)
     rows = table.set_index("run")
-    cfg = sweep.config_of(oracle, "paper", "code")
+    cfg = config_of(oracle, "paper", "code")
     per_step = 60.0 / 600_000
     expected = per_step * (cfg.trpo.inner_iterations * cfg.trpo.batch_size + 100_000 + 1_000_000)
     assert rows.loc["ant-maze/oracle/seed_0", "source"] == "steps from quick"

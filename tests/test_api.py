@@ -4,7 +4,6 @@ import csv
 import subprocess
 import sys
 
-import gymnasium
 import numpy as np
 import pandas as pd
 import pytest
@@ -13,8 +12,8 @@ import goalgan_core
 from goalgan_core.logging import CSVLogger, TensorBoardLogger
 
 
+@pytest.mark.slow
 def test_a_study_through_the_public_api_only(tmp_path):
-    cfg = goalgan_core.build_config("point-nd", "goal-gan", seed=1, scale="smoke", profile="code", dim=2)
     for seed in (1, 2):
         out = tmp_path / "results" / "smoke" / "code" / "point-nd-2" / "goal-gan" / f"seed_{seed}"
         goalgan_core.run_experiment(goalgan_core.build_config("point-nd", "goal-gan", seed=seed, scale="smoke",
@@ -30,12 +29,12 @@ def test_a_study_through_the_public_api_only(tmp_path):
     assert set(runs["env"]) == {"point-nd"} and set(runs["dim"]) == {2} and set(runs["scale"]) == {"smoke"}
     assert len(goalgan_core.load_runs(tmp_path / "results", finished_only=True)["seed"].unique()) == 2
     policy = goalgan_core.load_policy(runs["run_dir"].iloc[0])
-    env = gymnasium.make("goalgan/PointND-v0", dim=2)
+    env = policy.make_env()
     obs, _ = env.reset(seed=0)
-    assert policy.act(obs["observation"], obs["desired_goal"]).shape == env.action_space.shape
-    assert cfg.env.dim == 2
+    assert policy.act(obs["observation"], obs["desired_goal"]).shape == env.action_space.shape == (2,)
 
 
+@pytest.mark.slow
 def test_csv_and_tensorboard_loggers_hold_every_metrics_row_also_after_a_resume(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -58,6 +57,7 @@ def test_csv_and_tensorboard_loggers_hold_every_metrics_row_also_after_a_resume(
     np.testing.assert_allclose([scalars[i] for i in range(5)], metrics["coverage"], rtol=1e-6)  # float32
 
 
+@pytest.mark.slow
 def test_cli_log_option_and_version(tmp_path, capsys):
     from goalgan_core.cli import main
 

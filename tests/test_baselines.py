@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from goalgan_core.config import METHODS, SaggRiacConfig
-from goalgan_core.envs.registry import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.errors import ConfigError
 from goalgan_core.experiment import run_experiment
 from goalgan_core.goals.base import GoalOutcomes
@@ -109,6 +109,7 @@ def test_sagg_update_inserts_reached_points_and_goals_in_episode_order():
     assert snap["region_lo"].shape == (1, 2) and list(snap["region_count"]) == [4]
 
 
+@pytest.mark.slow
 def test_sagg_riac_splits_during_a_run_and_stores_regions(tmp_path):
     cfg = build_config("point-nd", "sagg-riac", seed=0, scale="smoke", profile="supplement", dim=2)
     df = run_experiment(cfg, tmp_path / "run")
@@ -131,7 +132,7 @@ def test_self_play_rewards_known_answers():
 
 
 def test_alice_stop_action_goal_horizons_and_terminal_rewards():
-    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
 
     def stop_at_step_3(inputs, rng):
         return np.zeros((len(inputs), task.action_dim + 1))
@@ -154,6 +155,7 @@ def test_alice_stop_action_goal_horizons_and_terminal_rewards():
     assert sorted(zip(eps.goal_index, eps.length)) == [(0, 7), (1, 12)]
 
 
+@pytest.mark.slow
 def test_self_play_counts_alice_and_bob_steps_as_teacher_steps():
     df = run_experiment(build_config("point-nd", "self-play", seed=0, scale="smoke", dim=2))
     assert (df["teacher_env_steps_iter"].iloc[1:] > 0).all()
@@ -209,7 +211,7 @@ class _ScriptedContext:
 
 
 def test_oracle_keeps_only_goid_goals():
-    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
     oracle = OracleGoals(OracleConfig(candidates=50, keep=30, max_rounds=10), r_min=0.1, r_max=0.9)
     oracle.bind(_ScriptedContext(task))
     goals = oracle.sample(np.random.default_rng(0))
@@ -219,7 +221,7 @@ def test_oracle_keeps_only_goid_goals():
 
 
 def test_l2_reward_values():
-    task = builtin_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
+    task = make_task(build_config("point-nd", "goal-gan", scale="smoke", dim=2).env)
     goal = np.array([[3.0, 4.0]])  # the point mass starts at rest at the origin: 5 m away
     batch = collect(task, lambda x, rng: np.zeros((len(x), 2)), goal, lambda k: np.zeros(k, dtype=np.int64),
                     np.random.default_rng(0), budget=1, unit="episodes", horizon=3,
@@ -246,6 +248,7 @@ def test_method_switches_are_in_the_config_and_conflicts_fail():
 
 
 # ---------------------------------------------------------------- every method through the one loop
+@pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_runs_on_the_n_dim_point_mass(method):
     df = run_experiment(build_config("point-nd", method, seed=0, scale="smoke", profile="supplement", dim=2))
@@ -257,6 +260,7 @@ def test_every_method_runs_on_the_n_dim_point_mass(method):
         assert (teacher == 0).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["sagg-riac", "self-play", "goal-gan-progress", "oracle"])
 def test_teachers_with_state_resume_to_the_same_result(method, tmp_path):
     cfg = build_config("point-nd", method, seed=1, scale="smoke", dim=2)

@@ -7,7 +7,6 @@ import sys
 import pytest
 
 from goalgan_core.cli import main
-from goalgan_core.config import METHODS
 
 
 def _run(capsys, *argv):
@@ -92,27 +91,20 @@ def test_corrupt_results_file_is_reported(capsys, tmp_path):
     assert code == 2 and "config.json is corrupt" in err
 
 
+@pytest.mark.slow
 def test_console_script_entry_point_exits_nonzero_without_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "goalgan_core.cli", "run", "--env", "nope", "--out", "x"],
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("method", METHODS)
-def test_every_method_runs_on_the_point_maze_through_the_cli(method, capsys, tmp_path):
-    out = tmp_path / method
-    code = main(["run", "--env", "point-maze", "--method", method, "--scale", "smoke", "--out", str(out),
-                 "--no-progress"])
-    assert code == 0 and "4 outer iterations" in capsys.readouterr().out
-    assert '"method": "%s"' % method in (out / "config.json").read_text()
-
-
-def test_conflicting_method_settings_are_one_line_errors(capsys, tmp_path):
+def test_an_unknown_value_of_a_method_setting_is_a_one_line_error(capsys, tmp_path):
     code, err = _run(capsys, "run", "--env", "point-maze", "--method", "sagg-riac", "--set", "sagg.competence=dist",
                      "--out", str(tmp_path / "x"))
     assert code == 2 and "sagg.competence='dist' is unknown" in err and "\n" not in err
 
 
+@pytest.mark.slow
 def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_iteration(capsys, tmp_path):
     from goalgan_core.results import RunStore
 

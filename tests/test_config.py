@@ -93,10 +93,10 @@ def test_a_user_task_gets_the_profiles_algorithm_values_but_not_the_mazes_dynami
     """A task the profiles do not know (family 'generic') must not silently inherit the maze's
     horizon or accelerations: those keep the field defaults unless the task sets them."""
     from goalgan_core.config import EnvConfig
-    from goalgan_core.envs import builtin_task
+    from goalgan_core.tasks import make_task
     from goalgan_core.tasks import TASKS, register_task
 
-    register_task("generic-test-task", lambda env_cfg, eval_cfg: builtin_task(EnvConfig()),
+    register_task("generic-test-task", lambda env_cfg, eval_cfg: make_task(EnvConfig()),
                   defaults={"env.horizon": 77})
     try:
         for profile in ("supplement", "code"):

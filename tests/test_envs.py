@@ -5,7 +5,8 @@ from gymnasium.utils.env_checker import check_env
 
 import goalgan_core  # noqa: F401  registers the ids
 from goalgan_core.config import EnvConfig
-from goalgan_core.envs import ENV_IDS, builtin_task
+from goalgan_core.envs import ENV_IDS
+from goalgan_core.tasks import make_task
 from goalgan_core.envs.point_mass import DT
 
 
@@ -76,7 +77,7 @@ def test_only_feasible_decides_whether_a_goal_beyond_the_face_is_reached(only_fe
 
 
 def test_double_integrator_known_answer():
-    task = builtin_task(EnvConfig(name="point-nd", dim=3, accel_max=2.0, v_max=5.0))
+    task = make_task(EnvConfig(name="point-nd", dim=3, accel_max=2.0, v_max=5.0))
     state = task.reset_batch(2, np.random.default_rng(0))
     action = np.array([[1.0, -0.5, 3.0], [0.0, 0.0, 0.0]])  # 3.0 is clipped to 1
     for _ in range(10):
@@ -91,7 +92,7 @@ def test_double_integrator_known_answer():
 
 
 def test_speed_limit():
-    task = builtin_task(EnvConfig(name="point-nd", dim=2, accel_max=5.0, v_max=1.0))
+    task = make_task(EnvConfig(name="point-nd", dim=2, accel_max=5.0, v_max=1.0))
     state = task.reset_batch(1, np.random.default_rng(0))
     for _ in range(100):
         state, _ = task.step_batch(state, np.array([[0.0, 1.0]]))
@@ -99,7 +100,7 @@ def test_speed_limit():
 
 
 def test_wall_undoes_the_step_and_keeps_position_out_of_walls():
-    task = builtin_task(EnvConfig(name="point-maze"))
+    task = make_task(EnvConfig(name="point-maze"))
     state = task.reset_batch(1, np.random.default_rng(0))
     for _ in range(400):  # push up into the inner wall block (y >= 1) from the start cell
         state, _ = task.step_batch(state, np.array([[0.0, 1.0]]))
@@ -113,7 +114,7 @@ def test_wall_undoes_the_step_and_keeps_position_out_of_walls():
 
 def test_ndim_feasible_region_and_epsilon():
     for n in range(2, 7):
-        task = builtin_task(EnvConfig(name="point-nd", dim=n))
+        task = make_task(EnvConfig(name="point-nd", dim=n))
         assert task.epsilon == pytest.approx(0.3 * np.sqrt(n / 2))
         np.testing.assert_allclose(task.goal_low, -5)
         inside = np.zeros((1, n)); inside[0, :2] = [0.9, -4.9]
@@ -139,7 +140,7 @@ def test_vector_env_batches_and_autoresets():
 
 
 def test_wall_contact_slides_along_the_wall_and_stops_the_normal_velocity():
-    task = builtin_task(EnvConfig(name="point-maze"))
+    task = make_task(EnvConfig(name="point-maze"))
     # just below the inner wall block (y = 1), moving up and right
     state = np.array([[0.0, 0.95, 1.0, 4.0]])
     state, _ = task.step_batch(state, np.zeros((1, 2)))

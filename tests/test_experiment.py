@@ -21,25 +21,7 @@ def _metrics(df):
 
 @pytest.fixture(scope="module")
 def smoke_cfg():
-    return build_config("point-maze", "goal-gan", seed=3, scale="smoke")
-
-
-def test_same_config_and_seed_give_identical_metrics(smoke_cfg, tmp_path):
-    a = run_experiment(smoke_cfg, tmp_path / "a")
-    b = run_experiment(smoke_cfg, tmp_path / "b")
-    pd.testing.assert_frame_equal(_metrics(a), _metrics(b))
-    c = run_experiment(build_config("point-maze", "goal-gan", seed=4, scale="smoke"))
-    assert not np.allclose(a["env_steps"], c["env_steps"])
-
-
-def test_interrupted_run_resumes_to_the_same_result(smoke_cfg, tmp_path):
-    full = run_experiment(smoke_cfg, tmp_path / "full")
-    run_experiment(smoke_cfg, tmp_path / "cut", until_iteration=2)
-    assert len(RunStore(tmp_path / "cut").read_metrics()) == 3  # iterations 0, 1, 2
-    resumed = run_experiment(smoke_cfg, tmp_path / "cut", resume=True)
-    pd.testing.assert_frame_equal(_metrics(full), _metrics(resumed))
-    stored = RunStore(tmp_path / "cut").read_metrics()
-    pd.testing.assert_frame_equal(_metrics(stored), _metrics(full))
+    return build_config("point-maze", "goal-gan", seed=3, scale="smoke", profile="supplement")
 
 
 def _run_files(path):
@@ -64,6 +46,7 @@ def test_a_run_in_chunks_ends_bit_identical_to_an_uninterrupted_one(env, tmp_pat
     pd.testing.assert_frame_equal(full[1], cut[1])
 
 
+@pytest.mark.slow
 def test_a_deadline_starts_no_iteration_that_would_end_after_it(smoke_cfg, tmp_path):
     import time
 
@@ -73,6 +56,7 @@ def test_a_deadline_starts_no_iteration_that_would_end_after_it(smoke_cfg, tmp_p
     pd.testing.assert_frame_equal(_metrics(resumed), _metrics(run_experiment(smoke_cfg)))
 
 
+@pytest.mark.slow
 def test_resume_drops_metrics_rows_past_the_saved_state(smoke_cfg, tmp_path):
     run_experiment(smoke_cfg, tmp_path / "r", until_iteration=2)
     store = RunStore(tmp_path / "r")
@@ -82,6 +66,7 @@ def test_resume_drops_metrics_rows_past_the_saved_state(smoke_cfg, tmp_path):
     assert (resumed["coverage"] >= 0).all() and list(resumed["outer_iteration"]) == [0, 1, 2, 3, 4]
 
 
+@pytest.mark.slow
 def test_run_directory_holds_config_metrics_goals_maps_and_checkpoints(smoke_cfg, tmp_path):
     run_experiment(smoke_cfg, tmp_path / "run")
     store = RunStore(tmp_path / "run")
@@ -103,6 +88,7 @@ def test_run_directory_holds_config_metrics_goals_maps_and_checkpoints(smoke_cfg
     assert policy.act(np.zeros((5, 4)), np.zeros((5, 2))).shape == (5, 2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env, method, dim", [("point-maze", "uniform", None), ("multi-path-maze", "goal-gan", None),
                                               ("point-nd", "goal-gan", 3)])
 def test_smoke_runs_of_other_envs_and_methods(env, method, dim):
@@ -120,16 +106,19 @@ def _files(root):
     return {p.relative_to(root): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
 
 
+@pytest.mark.slow
 def test_same_config_and_seed_give_byte_identical_run_directories(smoke_cfg, tmp_path):
-    run_experiment(smoke_cfg, tmp_path / "a")
-    run_experiment(smoke_cfg, tmp_path / "b", until_iteration=2)
-    run_experiment(smoke_cfg, tmp_path / "b", resume=True)  # interrupted and resumed
-    a, b = _files(tmp_path / "a"), _files(tmp_path / "b")
-    assert set(a) == set(b)
-    differing = sorted(str(k) for k in a if a[k] != b[k])
+    """Two runs of one config and seed (a resumed run: test_a_run_in_chunks_...), and another seed."""
+    a = run_experiment(smoke_cfg, tmp_path / "a")
+    run_experiment(smoke_cfg, tmp_path / "b")
+    a_files, b_files = _files(tmp_path / "a"), _files(tmp_path / "b")
+    assert set(a_files) == set(b_files)
+    differing = sorted(str(k) for k in a_files if a_files[k] != b_files[k])
     assert differing == ["timing.parquet"]  # wall-clock times only
     metrics = RunStore(tmp_path / "b").read_metrics()
     assert "wall_time_s" in metrics and metrics["wall_time_s"].is_monotonic_increasing
+    other = run_experiment(build_config("point-maze", "goal-gan", seed=4, scale="smoke", profile="supplement"))
+    assert not np.allclose(a["env_steps"], other["env_steps"])
 
 
 ENV_IDS_AND_RUNS = [("goalgan/PointMaze-v0", "point-maze", {}), ("goalgan/MultiPathMaze-v0", "multi-path-maze", {}),
@@ -137,11 +126,12 @@ ENV_IDS_AND_RUNS = [("goalgan/PointMaze-v0", "point-maze", {}), ("goalgan/MultiP
                     ("goalgan/FreeAnt-v0", "free-ant", {}), ("goalgan/AntMaze-v0", "ant-maze", {})]
 
 
-@pytest.mark.parametrize("profile", ["code", "supplement"])
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id, env, kwargs", ENV_IDS_AND_RUNS, ids=[e[0] for e in ENV_IDS_AND_RUNS])
-def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kwargs, profile, tmp_path):
-    import gymnasium
-
+def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kwargs, tmp_path):
+    """Under the supplement profile (the Ant observes the vector to the goal and its length too);
+    the code profile's runs replay their stored coverage exactly (test_policy_env.py)."""
+    profile = "supplement"
     if "maze_file" in kwargs:
         maze = tmp_path / "maze.txt"
         maze.write_text("#####\n#...#\n###.#\n#S..#\n#####\n")
@@ -150,7 +140,7 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
                        **kwargs)
     run_experiment(cfg, tmp_path / "run")
     policy = goalgan_core.load_policy(tmp_path / "run")
-    gym_env = gymnasium.make(env_id, **kwargs)
+    gym_env = policy.make_env()
     obs, _ = gym_env.reset(seed=0)
     for _ in range(3):
         action = policy.act(obs["observation"], obs["desired_goal"])
@@ -160,6 +150,7 @@ def test_a_trained_policy_steps_in_the_gymnasium_env_of_its_task(env_id, env, kw
     assert batch.shape == (4, *gym_env.action_space.shape)
 
 
+@pytest.mark.slow
 def test_a_run_kept_without_checkpoints_gives_its_last_policy(tmp_path):
     import shutil
 
@@ -215,6 +206,7 @@ def test_fresh_test_goals_and_uniform_replay_states_are_drawn_as_asked():
     assert row["teacher_env_steps_iter"] >= 300  # the replay's states came from rollouts of their own
 
 
+@pytest.mark.slow
 def test_blas_is_held_at_one_thread_during_a_run_and_left_alone_on_import(smoke_cfg):
     import subprocess
     import sys

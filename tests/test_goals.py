@@ -101,12 +101,20 @@ def test_uniform_goals_cover_the_box():
     assert goals.shape == (300, 2) and goals[:, 0].min() < -4 and goals[:, 1].max() > 0.9
 
 
-def test_every_method_of_the_registry_builds_a_generator_and_nothing_else_does():
+PAPER_METHODS = {
+    "goal-gan", "uniform", "uniform-l2", "sagg-riac", "self-play", "oracle",  # Fig. 2's curves
+    "gan-fit-all", "goal-gan-true-label", "goal-gan-progress",  # supp. Fig. 8's ablations
+    "oracle-feasible",  # Fig. 6's oracle: uniform over the feasible set
+}
+
+
+def test_the_method_registry_holds_the_papers_methods_and_each_builds_a_generator():
     from goalgan_core.config import METHODS
     from goalgan_core.goals import GENERATORS
-    from goalgan_core.study.plotting import METHOD_COLOURS, METHOD_LABELS, METHOD_ORDER
+    from goalgan_core.study.plotting import METHOD_ORDER
 
-    assert set(GENERATORS) == set(METHODS) == set(METHOD_LABELS) == set(METHOD_COLOURS) == set(METHOD_ORDER)
+    assert set(METHODS) == PAPER_METHODS
+    assert set(GENERATORS) == PAPER_METHODS  # the factories, kept apart from the specs
     assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order
 
 

@@ -39,6 +39,7 @@ def test_the_adapter_steps_a_pool_of_env_copies_as_batched_rows():
     assert task.test_goals().shape == (16, 2) and task.is_feasible(task.test_goals()).all()
 
 
+@pytest.mark.slow
 def test_register_task_and_module_factory_run_through_build_config_and_the_cli(tmp_path, capsys):
     register_task("reach-goal-test", make_task)
     cfg = goalgan_core.build_config("reach-goal-test", "goal-gan", scale="smoke", profile="code", overrides=SHORT)
@@ -58,6 +59,7 @@ def test_register_task_and_module_factory_run_through_build_config_and_the_cli(t
     assert f"holds a run of env '{REACH}', not 'point-maze'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_sweep_worker_builds_a_module_factory_task_in_its_own_process(tmp_path):
     env = {"PYTHONPATH": str(repo_root()), "PATH": "/usr/bin:/bin"}
     result = subprocess.run([sys.executable, "-m", "goalgan_core.cli", "sweep", "--envs", REACH, "--methods", "uniform",
@@ -92,6 +94,7 @@ def test_what_the_adapter_cannot_use_is_a_one_line_error():
         goalgan_core.build_config("no-such-env")
 
 
+@pytest.mark.slow
 def test_goal_gan_on_gymnasium_robotics_point_maze_raises_coverage():
     pytest.importorskip("gymnasium_robotics")
     cfg = goalgan_core.build_config("examples.pointmaze_umaze:make_task", "goal-gan", seed=0, scale="quick",
@@ -111,6 +114,7 @@ def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
     assert len(namespace["metrics"]) == 5 and (tmp_path / "runs" / "reach" / "config.json").exists()
 
 
+@pytest.mark.slow
 def test_a_task_object_is_recorded_and_a_resume_needs_the_same(tmp_path):
     cfg = goalgan_core.build_config("point-maze", "uniform", scale="smoke", profile="code")
     task = make_task(cfg.env, cfg.eval)  # the reach env, passed as an object under the point-maze config
@@ -181,6 +185,7 @@ def _register(env_id, entry_point):
         gymnasium.register(env_id, entry_point=entry_point, max_episode_steps=40)
 
 
+@pytest.mark.slow
 def test_a_registered_gymnasium_env_runs_through_gym_routes(tmp_path, capsys):
     """``--env gym:ENV_ID`` end to end on a registered goal env with a bounded goal space (our
     U-maze through the adapter), and ``gym:module:ENV_ID``, which imports the module that
@@ -216,6 +221,7 @@ class NoRewardEnv(ReachGoalEnv):
     compute_reward = None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env, message", [
     ("gym:UnboundedReach-v0", "desired-goal space is unbounded; give the goal box"),
     ("gym:NoRewardReach-v0", "has no compute_reward(achieved_goal, desired_goal, info); give epsilon"),

@@ -5,12 +5,12 @@ import pytest
 import torch
 
 from goalgan_core.config import EnvConfig, TRPOConfig
-from goalgan_core.envs import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.learner.baseline import LinearFeatureBaseline, linear_features
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.gae import gae_advantages
 from goalgan_core.learner.policy import GaussianMLPPolicy, NumpyPolicy, gaussian_kl, gaussian_log_prob
-from goalgan_core.learner.trpo import gaussian_fisher_product, kl_hessian_product, trpo_update
+from goalgan_core.learner.trpo import gaussian_fisher_product, trpo_update
 
 
 @pytest.mark.parametrize("gamma", [0.9, 0.99, 1.0])
@@ -69,15 +69,43 @@ def test_gaussian_log_prob_and_kl_known_values():
     assert float(kl) == pytest.approx(math.log(2) + (1 + 1) / 8 - 0.5)
 
 
+def _mean_kl_hessian(policy, obs):
+    """The Hessian of the mean KL(pi_old || pi_theta) at theta_old, entry by entry (torch's dense
+    Hessian of the KL as a function of the flat trainable parameters): what a Fisher product is."""
+    params = policy.trainable_parameters()
+    flat = torch.cat([p.detach().reshape(-1) for p in params])
+    sizes = [p.numel() for p in params]
+    with torch.no_grad():
+        old_mean, old_log_std = policy(obs)
+    name_of = {id(p): n for n, p in policy.named_parameters()}
+    names = [name_of[id(p)] for p in params]
+
+    def mean_kl(theta):
+        values = {n: t.reshape(p.shape) for n, t, p in zip(names, torch.split(theta, sizes), params)}
+        mean, log_std = torch.func.functional_call(policy, values, (obs,))
+        return gaussian_kl(old_mean, old_log_std, mean, log_std).mean()
+
+    return torch.autograd.functional.hessian(mean_kl, flat)
+
+
 @pytest.mark.parametrize("learn_std", [True, False])
-def test_closed_form_fisher_matches_double_backprop(learn_std):
+def test_both_fisher_products_are_the_hessian_of_the_mean_kl(learn_std):
+    """The whole-batch closed form (``trpo.gaussian_fisher_product``) and the chunked one
+    (``ChunkedBatch.fisher_product``), the two the profiles use, against the dense Hessian and
+    each other."""
+    from goalgan_core.learner.chunked import ChunkedBatch
+
     torch.manual_seed(0)
-    policy = GaussianMLPPolicy(5, 2, (16, 16), init_std=0.7, learn_std=learn_std)
-    obs = torch.randn(300, 5)
-    v = torch.randn(sum(p.numel() for p in policy.trainable_parameters()))
-    a = kl_hessian_product(policy, obs, 1e-3)(v)
-    b = gaussian_fisher_product(policy, obs, 1e-3)(v)
-    torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
+    policy = GaussianMLPPolicy(7, 3, (8, 8), init_std=0.7, learn_std=learn_std)
+    obs, actions, adv = _trpo_batch(n=600)
+    v = torch.as_tensor(np.random.default_rng(1).normal(size=sum(p.numel() for p in policy.trainable_parameters())),
+                        dtype=torch.float32)
+    expected = _mean_kl_hessian(policy, obs) @ v + 0.1 * v
+    whole = gaussian_fisher_product(policy, obs, 0.1)(v)
+    chunked = ChunkedBatch(policy, obs, actions, adv, chunk_rows=256, threads=2).fisher_product(0.1)(v)
+    torch.testing.assert_close(whole, expected, rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(chunked, expected, rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(chunked, whole, rtol=1e-5, atol=1e-6)
 
 
 def test_trpo_step_improves_surrogate_within_kl_bound():
@@ -104,7 +132,7 @@ def test_trpo_step_improves_surrogate_within_kl_bound():
 
 def test_numpy_actor_matches_torch_mean():
     torch.manual_seed(1)
-    task = builtin_task(EnvConfig(name="point-maze"))  # observation: position and velocity (4), goal 2
+    task = make_task(EnvConfig(name="point-maze"))  # observation: position and velocity (4), goal 2
     policy = GaussianMLPPolicy(6, 2, (8, 8))
     x = np.random.default_rng(0).normal(size=(10, 6))
     with torch.no_grad():
@@ -135,20 +163,6 @@ def _trpo_batch(n=3000, seed=0):
     actions = torch.as_tensor(rng.normal(size=(n, 3)), dtype=torch.float32)
     adv = torch.as_tensor(rng.normal(size=n), dtype=torch.float32)
     return obs, actions, adv
-
-
-@pytest.mark.parametrize("learn_std", [True, False])
-def test_chunked_fisher_product_is_the_hessian_of_the_mean_kl(learn_std):
-    from goalgan_core.learner.chunked import ChunkedBatch
-
-    torch.manual_seed(0)
-    policy = GaussianMLPPolicy(7, 3, (16, 16), init_std=0.7, learn_std=learn_std)
-    obs, actions, adv = _trpo_batch()
-    reference = kl_hessian_product(policy, obs, damping=0.1)  # double back-propagation
-    product = ChunkedBatch(policy, obs, actions, adv, chunk_rows=1000, threads=2).fisher_product(0.1)
-    v = torch.as_tensor(np.random.default_rng(1).normal(size=sum(p.numel() for p in policy.trainable_parameters())),
-                        dtype=torch.float32)
-    np.testing.assert_allclose(product(v).numpy(), reference(v).numpy(), rtol=1e-4, atol=1e-6)
 
 
 def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch():

@@ -42,6 +42,7 @@ def smoke_figures(tmp_path_factory):
     return code, root
 
 
+@pytest.mark.slow
 @pytest.mark.xdist_group("smoke_figures")
 def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures):
     code, root = smoke_figures
@@ -60,6 +61,7 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
     assert "code profile" in (out / "SUMMARY.md").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.xdist_group("smoke_figures")
 def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figures, tmp_path):
     """What .gitignore keeps of a quick-scale run (docs/figures.md), applied to the smoke tree by
@@ -101,6 +103,7 @@ def test_the_shipped_form_of_the_runs_redraws_every_figure_the_same(smoke_figure
         assert recorded["input_path"] == f"notebooks/{name}.ipynb"  # inside the checkout: relative
 
 
+@pytest.mark.slow
 @pytest.mark.xdist_group("smoke_figures")
 def test_notebooks_run_with_their_default_parameters(smoke_figures, monkeypatch, tmp_path):
     import papermill
@@ -121,6 +124,7 @@ def test_unknown_figure_name_is_a_one_line_error(capsys, tmp_path):
     assert code == 2 and "'fig99' is not a figure" in err and "\n" not in err
 
 
+@pytest.mark.slow
 def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
     """A ``goalgan figures --only`` run updates the report rows it has runs for and keeps the
     others, through the tables kept beside the reports (no markdown is parsed back)."""
@@ -128,7 +132,7 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
 
     from goalgan_core.study.figures import read_table, write_reports
     from goalgan_core.study.pointmass import run_study
-    from goalgan_core.study.sweep import RunSpec
+    from goalgan_core.study.grid import RunSpec
 
     figures = tmp_path / "figs"
     assert run_study([RunSpec("point-nd", "uniform", 0, 2)], "smoke", "code", tmp_path / "a") == []
@@ -172,7 +176,7 @@ def test_notebook_paths_resolve_from_the_repository_whatever_the_working_directo
 def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path):
     from goalgan_core.errors import GoalGANError
     from goalgan_core.study.figures import runs
-    from goalgan_core.study.sweep import RunSpec
+    from goalgan_core.study.grid import RunSpec
 
     specs = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "uniform", 1, 2)]
     with pytest.raises(GoalGANError, match=r"2 of 2 runs .* set compute = True .*projected [0-9.]+ (h|min) of one core") as err:
@@ -180,16 +184,18 @@ def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path)
     assert "\n" not in str(err.value) and not any(tmp_path.iterdir())  # nothing started
 
 
+@pytest.mark.slow
 def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_path):
     """supp12 with ``unfinished``: a Goal GAN run halfway through is drawn as far as it got, the
     uniform runs not started are left out, and the sidecar says both."""
     from goalgan_core.experiment import run_experiment
     from goalgan_core.profiles import build_config
     from goalgan_core.study.figures import run_figures
-    from goalgan_core.study.pointmass import RunSpec, run_dir
+    from goalgan_core.study.grid import RunSpec
+    from goalgan_core.study.results_tree import run_path
 
     cfg = build_config("multi-path-maze", "goal-gan", 0, "smoke", "code")
-    run_experiment(cfg, run_dir(tmp_path / "results", "smoke", "code", RunSpec("multi-path-maze", "goal-gan", 0)),
+    run_experiment(cfg, run_path(tmp_path / "results", "smoke", "code", RunSpec("multi-path-maze", "goal-gan", 0)),
                    until_iteration=2)
     failures = run_figures("smoke", ["supp12_multipath_curves"], results_dir=tmp_path / "results",
                            figure_dir=tmp_path / "out", compute=False, unfinished=True, log=lambda _: None)

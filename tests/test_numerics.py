@@ -52,6 +52,7 @@ def test_native_mode_leaves_the_kernels_to_the_machine():
     assert bad.returncode != 0 and "GOALGAN_NUMERICS='fast' is not one of pinned, native" in bad.stderr
 
 
+@pytest.mark.slow
 def test_a_run_records_its_numerics_and_resumes_only_under_them(tmp_path):
     from goalgan_core import build_config, run_experiment
 
@@ -66,6 +67,7 @@ def test_a_run_records_its_numerics_and_resumes_only_under_them(tmp_path):
     assert "numerics and this process has native" in err and "GOALGAN_NUMERICS=pinned" in err
 
 
+@pytest.mark.slow
 def test_a_verdict_across_numerics_says_so_and_measures_the_spread_of_the_stored_seeds(tmp_path):
     from goalgan_core import build_config, run_experiment
 
@@ -90,6 +92,7 @@ def test_a_verdict_across_numerics_says_so_and_measures_the_spread_of_the_stored
     assert f"within the range of the 3 stored seeds of this config at {inside} of 5 outer iterations" in text
 
 
+@pytest.mark.slow
 def test_the_reference_runs_recompute_bit_for_bit_on_the_cpu_kinds_they_held_on(tmp_path):
     """The check that proves the pin across CPU kinds (docs/figures.md). On a kind not yet in
     results/reference/held_on.json it reports the verdict as the skip reason (make test prints

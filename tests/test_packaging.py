@@ -4,6 +4,8 @@ import re
 import tomllib
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -30,21 +32,86 @@ def test_torch_is_not_hard_pinned_in_pyproject_but_constrained_for_setup():
     assert "mujoco==4.0.1" in project["dependencies"]
 
 
-def test_the_core_library_never_imports_the_study_layer():
-    """goalgan_core's core (envs, learner, goals, experiment, run store, ...) is usable without the
-    study layer above it: no core module imports goalgan_core.study (the package facade
-    __init__ and the CLI sit above both)."""
+def _imports(path):
+    """The goalgan_core modules a file imports, anywhere in it (functions included), except under
+    ``if TYPE_CHECKING:``, which never runs; each with whether it is at the module's top level."""
     import ast
+
+    tree = ast.parse(path.read_text())
+    hidden = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+              for n in ast.walk(node)}
+    top = {id(n) for n in tree.body}
+    for node in ast.walk(tree):
+        if id(node) in hidden:
+            continue
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names = [f"{node.module}.{a.name}" for a in node.names]
+        else:
+            continue
+        yield from ((n, id(node) in top) for n in names if n.startswith("goalgan_core"))
+
+
+def _module_graph():
+    """module -> the goalgan_core modules it imports (a package's own submodules left out)."""
     from pathlib import Path
 
     package = Path(__file__).parents[1] / "goalgan_core"
-    core = [p for p in package.rglob("*.py") if "study" not in p.relative_to(package).parts
-            and p.name != "cli.py" and p != package / "__init__.py"]
+    paths = {".".join(p.relative_to(package.parent).with_suffix("").parts).removesuffix(".__init__"): p
+             for p in package.rglob("*.py")}
+
+    def module_of(name):
+        while name not in paths:
+            name = name.rpartition(".")[0]
+        return name
+
+    return {m: {(module_of(n), top) for n, top in _imports(p)} - {(m, True), (m, False)} for m, p in paths.items()}
+
+
+def test_the_core_library_never_imports_the_study_layer():
+    """goalgan_core's core (envs, learner, goals, experiment, run store, ...) is usable without the
+    study layer above it: no core module imports goalgan_core.study. The package facade
+    (``goalgan_core/__init__``) and the CLI sit above both: they import the study layer only
+    inside the functions that need it (``load_runs``; the study commands), so ``import
+    goalgan_core`` does not load it."""
+    graph = _module_graph()
+    core = [m for m in graph if not m.startswith("goalgan_core.study") and m not in ("goalgan_core", "goalgan_core.cli")]
     assert len(core) > 30
-    upward = []
-    for path in core:
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [f"{node.module}.{a.name}" for a in node.names] if isinstance(node, ast.ImportFrom) else []
-            upward += [f"{path.relative_to(package)}: {n}" for n in names if n.startswith("goalgan_core.study")]
+    upward = [f"{m}: {n}" for m in core for n, _ in graph[m] if n.startswith("goalgan_core.study")]
     assert not upward, upward
+    facade = [n for m in ("goalgan_core", "goalgan_core.cli") for n, top in graph[m]
+              if top and n.startswith("goalgan_core.study")]
+    assert not facade, facade
+
+
+@pytest.mark.slow
+def test_importing_the_package_does_not_load_the_study_layer():
+    import subprocess
+    import sys
+
+    code = "import sys, goalgan_core; print(sorted(m for m in sys.modules if m.startswith('goalgan_core.study')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_the_import_graph_has_no_circle():
+    """No module imports, even inside a function, a module that imports it back, directly or
+    through others: each layer can be read and tested without the ones above it."""
+    graph = {m: {n for n, _ in edges if not m.startswith(n + ".")} for m, edges in _module_graph().items()}
+    graph = {m: {n for n in edges if n != "goalgan_core"} for m, edges in graph.items()}  # the facade is the root
+    state, circles = {}, []
+
+    def visit(m, trail):
+        state[m] = "open"
+        for n in sorted(graph.get(m, ())):
+            if state.get(n) == "open":
+                circles.append(trail[trail.index(n):] + [n])
+            elif n not in state:
+                visit(n, trail + [n])
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not circles, circles

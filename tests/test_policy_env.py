@@ -62,6 +62,7 @@ def replay_coverage(run_dir, iteration):
     return success.reshape(len(goals), n_rollouts).mean(axis=1), len(episode_goals)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", list(RUNS))
 def test_a_policy_replays_its_stored_coverage_in_its_own_env(runs, family):
     run_dir = runs[family]
@@ -78,6 +79,7 @@ def test_a_policy_replays_its_stored_coverage_in_its_own_env(runs, family):
         assert abs(replayed - stored) <= 4 * np.sqrt(max(stored * (1 - stored), 1 / n) / n)
 
 
+@pytest.mark.slow
 def test_the_registered_env_defaults_are_not_a_runs_dynamics(runs):
     """Why ``make_env``: the code profile's maze runs train at another acceleration than the
     registered id's default, so ``gymnasium.make`` alone would replay them in other dynamics."""

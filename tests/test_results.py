@@ -39,6 +39,7 @@ def test_config_json_records_the_config_versions_revision_and_machine(tmp_path):
     assert manifest["git_revision"] and {"cpu", "blas", "torch_cpu_capability"} <= set(manifest["machine"])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
 def test_a_checkout_is_dirty_for_changed_code_but_not_for_changed_docs_or_results(tmp_path):
     def git(*args):

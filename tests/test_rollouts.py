@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from goalgan_core.config import EnvConfig
-from goalgan_core.envs import builtin_task
+from goalgan_core.tasks import make_task
 from goalgan_core.rollouts import GoalSchedule, collect
 
 
@@ -14,7 +14,7 @@ def random_actor(inputs, rng):
 
 @pytest.fixture
 def task():
-    return builtin_task(EnvConfig(name="point-maze", horizon=50, eval_horizon=50))
+    return make_task(EnvConfig(name="point-maze", horizon=50, eval_horizon=50))
 
 
 def _collect(task, budget, unit, overshoot="slots", n_slots=16, seed=0, goals=None):

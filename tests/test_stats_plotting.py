@@ -1,13 +1,7 @@
 import numpy as np
 import pandas as pd
-import pytest
 
-from goalgan_core.study.stats import bootstrap_ci, iqm
-
-
-def test_iqm_is_the_25_percent_trimmed_mean():
-    assert iqm(np.array([[1.0], [2.0], [3.0], [100.0]]))[0] == pytest.approx(2.5)
-    np.testing.assert_allclose(iqm(np.arange(8.0).reshape(8, 1)), [3.5])
+from goalgan_core.study.stats import bootstrap_ci
 
 
 def test_bootstrap_ci_brackets_the_mean_and_is_reproducible():
@@ -37,7 +31,7 @@ def test_coverage_figures_from_a_results_table(tmp_path):
                                  "coverage": it / 4 if method == "goal-gan" else 0.1})
     paths = point_mass_figures(pd.DataFrame(rows), "smoke", "code", tmp_path / "results", tmp_path / "figs")
     names = sorted(p.name for p in paths)
-    assert names == ["coverage_point_maze.png", "coverage_vs_dim_point_nd.png"]
+    assert names == [f"{n}.{ext}" for n in ("coverage_point_maze", "coverage_vs_dim_point_nd") for ext in ("json", "pdf", "png")]
     import json
 
     side = json.loads((tmp_path / "figs" / "coverage_point_maze.json").read_text())
@@ -72,7 +66,7 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
 
     import matplotlib.pyplot as plt
 
-    from goalgan_core.study import figures
+    from goalgan_core.study import figure_files, figures
 
     def draw():
         fig, ax = plt.subplots()
@@ -82,13 +76,13 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
     figures.save(draw(), "f", tmp_path, {"what": "a curve"})
     before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
     time.sleep(1.1)  # a PDF creation date would differ now
-    monkeypatch.setattr(figures, "git_revision", lambda: "another-revision")
+    monkeypatch.setattr(figure_files, "git_revision", lambda: "another-revision")
     figures.save(draw(), "f", tmp_path, {"what": "a curve"})
     assert {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()} == before
     figures.save(draw(), "f", tmp_path, {"what": "another curve"})  # a real change is written
     assert b"another curve" in (tmp_path / "f.json").read_bytes()
     fig, ax = plt.subplots()  # the same sidecar over a changed image names the revision that drew it
     ax.plot([0, 1, 2], [0.1, 0.2, 0.4])
-    monkeypatch.setattr(figures, "git_revision", lambda: "a-third-revision")
+    monkeypatch.setattr(figure_files, "git_revision", lambda: "a-third-revision")
     figures.save(fig, "f", tmp_path, {"what": "another curve"})
     assert json.loads((tmp_path / "f.json").read_text())["git_revision"] == "a-third-revision"

@@ -1,40 +1,46 @@
 """The study runner reuses finished runs and resumes interrupted ones."""
 
 import pandas as pd
+import pytest
 
-from goalgan_core.study.pointmass import RunSpec, load_study, run_dir, run_study
+from goalgan_core.study.grid import RunSpec
+from goalgan_core.study.pointmass import run_study
+from goalgan_core.study.results_tree import load_runs, run_path
 from goalgan_core.experiment import run_experiment
 from goalgan_core.profiles import build_config
 from goalgan_core.results import RunStore
 
 
+@pytest.mark.slow
 def test_study_runs_reuses_and_resumes(tmp_path):
     specs = [RunSpec("point-nd", "uniform", 0, dim=2), RunSpec("point-nd", "goal-gan", 0, dim=2)]
     # an interrupted run of the second spec
     cfg = build_config("point-nd", "goal-gan", 0, "smoke", "code", dim=2)
-    run_experiment(cfg, run_dir(tmp_path, "smoke", "code", specs[1]), until_iteration=1)
+    run_experiment(cfg, run_path(tmp_path, "smoke", "code", specs[1]), until_iteration=1)
     logs = []
     assert run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append) == []
     assert len(logs) == 2
-    table = load_study(specs, "smoke", "code", tmp_path)
+    table = load_runs(tmp_path, "smoke", "code", runs=specs)
     assert sorted(table.groupby("method")["outer_iteration"].max().tolist()) == [4, 4]
-    first = RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime
+    first = RunStore(run_path(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime
     run_study(specs, "smoke", "code", tmp_path, jobs=1, log=logs.append)  # nothing left to do
-    assert RunStore(run_dir(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime == first
+    assert RunStore(run_path(tmp_path, "smoke", "code", specs[0])).metrics_path.stat().st_mtime == first
 
 
+@pytest.mark.slow
 def test_goal_snapshot_figure_from_a_real_run(tmp_path):
     from goalgan_core.study.pointmass import point_mass_figures
 
     spec = RunSpec("point-maze", "goal-gan", 0)
     assert run_study([spec], "smoke", "supplement", tmp_path, jobs=1, log=lambda _: None) == []
-    table = load_study([spec], "smoke", "supplement", tmp_path)
+    table = load_runs(tmp_path, "smoke", "supplement", runs=[spec])
     paths = point_mass_figures(table, "smoke", "supplement", tmp_path, tmp_path / "figs")
     names = {p.name for p in paths}
     assert {"coverage_point_maze.png", "goals_coverage_point_maze.png"} <= names
     assert (tmp_path / "figs" / "goals_coverage_point_maze.json").exists()
 
 
+@pytest.mark.slow
 def test_reproduction_report_from_real_runs(tmp_path):
     from goalgan_core.study.reproduction import paper_curves, paper_targets, reproduction_markdown, reproduction_table
 
@@ -46,10 +52,10 @@ def test_reproduction_report_from_real_runs(tmp_path):
     report = reproduction_markdown(reproduction_table(tmp_path, "smoke", profiles=("code",)), "smoke")
     cells = [line.split(" | ") for line in report.splitlines() if line.startswith("| N")]
     rows = {(c[0][2:], c[2], c[3]): " | ".join(c) for c in cells}  # (check, method, N) -> line
-    final = load_study(specs, "smoke", "code", tmp_path).query("outer_iteration == 4")
+    final = load_runs(tmp_path, "smoke", "code", runs=specs).query("outer_iteration == 4")
     uniform = final[final["method"] == "uniform"]["coverage"].iloc[0]
     assert f"| {uniform:.2f} (seed 0 at iter 4) |" in rows["N4", "uniform", "2"]  # one seed: no interval
-    all_iterations = load_study(specs, "smoke", "code", tmp_path).query("method == 'uniform'")["coverage"]
+    all_iterations = load_runs(tmp_path, "smoke", "code", runs=specs).query("method == 'uniform'")["coverage"]
     assert len(all_iterations) == 5  # iterations 0-4: fewer than ten, so 'last 10' is the mean of all of them
     assert f"(seed 0 at iter 4) | {all_iterations.mean():.2f} |" in rows["N4", "uniform", "2"]
     assert "no runs" in rows["N3", "gan-fit-all", "3"]

@@ -16,8 +16,10 @@ import pytest
 from goalgan_core.cli import main
 from goalgan_core.errors import ConfigError
 from goalgan_core.results import BOOKKEEPING_FILES, RunStore
-from goalgan_core.study.pointmass import run_dir
-from goalgan_core.study.sweep import budget_table, dry_run, expand_grid, parse_seeds, run_sweep
+from goalgan_core.study.budget import budget_table, dry_run
+from goalgan_core.study.grid import expand_grid, parse_seeds
+from goalgan_core.study.results_tree import run_path
+from goalgan_core.study.sweep import run_sweep
 
 SCALE, PROFILE = "smoke", "code"
 GRID = expand_grid(["point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2])
@@ -30,7 +32,7 @@ def result_files(root: Path) -> dict:
     """Every results file of every run (bytes), without the files that measure the machine."""
     files = {}
     for spec in GRID:
-        path = run_dir(root, SCALE, PROFILE, spec)
+        path = run_path(root, SCALE, PROFILE, spec)
         for f in sorted(path.rglob("*")):
             if f.is_file() and f.name not in VOLATILE:
                 files[str(f.relative_to(root))] = f.read_bytes()
@@ -60,9 +62,10 @@ def test_seed_ranges_and_grid():
     assert len(expand_grid(["point-maze", "point-nd"], ["goal-gan", "uniform"], [0, 1], dims=[2, 3])) == 12
 
 
+@pytest.mark.slow
 def test_tiny_sweep_completes_with_budget_and_a_second_call_skips_everything(reference, capsys):
     for spec in GRID:
-        metrics = RunStore(run_dir(reference, SCALE, PROFILE, spec)).read_metrics()
+        metrics = RunStore(run_path(reference, SCALE, PROFILE, spec)).read_metrics()
         assert metrics["outer_iteration"].max() == 4
     table = budget_table(GRID, SCALE, PROFILE, reference)
     total = table[table["env"] == "total"].iloc[0]
@@ -78,7 +81,7 @@ def worker_mid_run(parent: subprocess.Popen, out: Path, first: int = 1) -> tuple
     deadline = time.time() + 120
     while time.time() < deadline and parent.poll() is None:
         for spec in GRID:
-            path = run_dir(out, SCALE, PROFILE, spec)
+            path = run_path(out, SCALE, PROFILE, spec)
             try:
                 progress = json.loads((path / ".progress.json").read_text())
                 pid = json.loads((path / ".lock").read_text())["pid"]
@@ -90,6 +93,7 @@ def worker_mid_run(parent: subprocess.Popen, out: Path, first: int = 1) -> tuple
     raise AssertionError("no run was caught mid-way")
 
 
+@pytest.mark.slow
 def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
     out = tmp_path / "killed"
     parent = subprocess.Popen(sweep_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -102,6 +106,7 @@ def test_killed_sweep_resumes_to_identical_results(reference, tmp_path):
     assert result_files(out) == result_files(reference)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["SIGINT to the sweep", "SIGTERM to its process group"])
 def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical_results(reference, tmp_path, how):
     out = tmp_path / "interrupted"
@@ -128,6 +133,7 @@ def test_an_interrupted_sweep_stops_its_workers_mid_run_and_resumes_to_identical
     assert result_files(out) == result_files(reference)
 
 
+@pytest.mark.slow
 def test_two_concurrent_sweeps_on_one_directory(reference, tmp_path):
     out = tmp_path / "shared"
     first = subprocess.Popen(sweep_command(out, jobs=1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -135,12 +141,12 @@ def test_two_concurrent_sweeps_on_one_directory(reference, tmp_path):
     assert first.wait(timeout=600) == 0 and second.wait(timeout=600) == 0
     assert result_files(out) == result_files(reference)
     for spec in GRID:  # each run was executed exactly once
-        log = (run_dir(out, SCALE, PROFILE, spec) / "run.log").read_text()
+        log = (run_path(out, SCALE, PROFILE, spec) / "run.log").read_text()
         assert log.count("--- ") == 1
 
 
 def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
-    broken = run_dir(tmp_path, SCALE, PROFILE, GRID[0])
+    broken = run_path(tmp_path, SCALE, PROFILE, GRID[0])
     broken.mkdir(parents=True)
     (broken / "config.json").write_text("{not json")
     code = main(sweep_command(tmp_path)[3:])
@@ -149,9 +155,10 @@ def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
     assert "config.json is corrupt" in (broken / "error.txt").read_text()
     assert (broken / "run.log").exists()
     for spec in GRID[1:]:
-        assert RunStore(run_dir(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 4
+        assert RunStore(run_path(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 4
 
 
+@pytest.mark.slow
 def test_ray_executor_gives_the_local_results(reference, tmp_path):
     ray = pytest.importorskip("ray")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
@@ -163,15 +170,17 @@ def test_ray_executor_gives_the_local_results(reference, tmp_path):
     assert result_files(tmp_path) == result_files(reference)
 
 
+@pytest.mark.slow
 def test_a_sweep_stopped_by_its_stop_condition_continues_to_the_uninterrupted_results(reference, tmp_path, capsys):
     assert main(sweep_command(tmp_path)[3:] + ["--until-iteration", "2"]) == 0
     assert "4 stopped by the stop condition" in capsys.readouterr().out
     for spec in GRID:
-        assert RunStore(run_dir(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 2
+        assert RunStore(run_path(tmp_path, SCALE, PROFILE, spec)).read_metrics()["outer_iteration"].max() == 2
     assert main(sweep_command(tmp_path)[3:]) == 0
     assert result_files(tmp_path) == result_files(reference)
 
 
+@pytest.mark.slow
 def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
     report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
                        deadline=time.time() - 1)
@@ -180,7 +189,7 @@ def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
 
 def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
     ray = pytest.importorskip("ray")
-    from goalgan_core.study.sweep import ray_task_options
+    from goalgan_core.study.executors import ray_task_options
     from goalgan_core.threads import THREADS_VAR
 
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
@@ -197,13 +206,14 @@ def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
         ray.shutdown()
 
 
+@pytest.mark.slow
 def test_progress_lines_count_runs_and_project_the_time_left(reference, tmp_path):
     """Two finished runs copied in, two to go: the status lines say k/4 done and the time left,
     projected from the finished runs' measured seconds per iteration."""
     import shutil
 
     for spec in GRID[:2]:
-        shutil.copytree(run_dir(reference, SCALE, PROFILE, spec), run_dir(tmp_path, SCALE, PROFILE, spec))
+        shutil.copytree(run_path(reference, SCALE, PROFILE, spec), run_path(tmp_path, SCALE, PROFILE, spec))
     lines = []
     report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, log=lines.append, refresh=0.0)
     assert len(report.skipped) == 2 and len(report.done) == 2

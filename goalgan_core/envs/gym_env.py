@@ -22,11 +22,11 @@ from goalgan_core.envs.base import GoalTask
 
 
 def _task_from_kwargs(task: GoalTask | None, kwargs: dict[str, Any]) -> GoalTask:
-    from goalgan_core.envs.registry import builtin_task  # registry imports this module's path only
+    from goalgan_core.tasks import make_task  # the task registry, above envs: imported on use
 
     if task is not None:
         return task
-    return builtin_task(EnvConfig(**kwargs))
+    return make_task(EnvConfig(**kwargs))
 
 
 def _observation_space(task: GoalTask) -> spaces.Dict:

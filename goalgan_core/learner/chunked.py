@@ -12,7 +12,7 @@ largest cost of an outer iteration after the physics, and torch ran them on one 
   (J v) and one backward pass (J^T u) of plain matrix products, with nothing recorded for
   autograd. For a state-independent Gaussian, F = (1/N) J^T diag(1/sigma^2) J for the mean
   parameters and 2 I for the log-std (the Hessian of the mean KL at the old parameters; tests
-  compare it with double back-propagation).
+  compare it with the dense Hessian of the mean KL).
 
 The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) in the last bits of
 float32 sums, so a run records which one it used.

@@ -34,29 +34,14 @@ def flat_grad(output: torch.Tensor, params: list[torch.Tensor], create_graph: bo
     return torch.cat([g.reshape(-1) for g in grads])
 
 
-def kl_hessian_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float):
-    """F v by double back-propagation of the mean KL (rllab's way); the reference for the
-    closed form below, and what to use for policies that are not state-independent Gaussians."""
-    params = policy.trainable_parameters()
-    with torch.no_grad():
-        old_mean, old_log_std = policy(obs)
-    mean, log_std = policy(obs)
-    kl_grad = flat_grad(gaussian_kl(old_mean, old_log_std, mean, log_std).mean(), params, create_graph=True)
-
-    def product(v: torch.Tensor) -> torch.Tensor:
-        hv = torch.autograd.grad(kl_grad @ v, params, retain_graph=True)
-        return torch.cat([h.reshape(-1) for h in hv]) + damping * v
-
-    return product
-
-
 def gaussian_fisher_product(policy: GaussianMLPPolicy, obs: torch.Tensor, damping: float):
     """F v for the Hessian of the mean KL at the current parameters, in closed form.
 
     For a Gaussian with state-independent log-std the Hessian at theta_old is
     F = (1/N) J^T diag(1/sigma^2) J for the mean parameters (J = d mean / d theta) and 2 I for the
     log-std, with no cross terms. One forward-mode product (J v) and one backward pass (J^T u)
-    replace the double back-propagation, about 3x faster; tests check both agree.
+    replace rllab's double back-propagation of the KL, about 3x faster; a test checks it (and the
+    chunked product, ``ChunkedBatch.fisher_product``) against the dense Hessian of the mean KL.
     """
     mean_params = dict(policy.mean_net.named_parameters())
     names, values = list(mean_params), tuple(mean_params.values())

@@ -22,6 +22,8 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import sweep
+from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.results_tree import run_path, stored_iterations
 
 SCALE, PROFILE = "paper", "code"
 
@@ -33,12 +35,12 @@ ORACLE_END = {"ant-maze": 214, "free-ant": 263}
 class Step:
     """Runs that share their overrides, in order."""
     name: str
-    specs: tuple[sweep.RunSpec, ...]
+    specs: tuple[RunSpec, ...]
     overrides: dict[str, str] = field(default_factory=dict)
 
 
-def _runs(env: str, methods: tuple[str, ...], seeds: tuple[int, ...] = (0,)) -> tuple[sweep.RunSpec, ...]:
-    return tuple(sweep.RunSpec(env, m, s) for m in methods for s in seeds)
+def _runs(env: str, methods: tuple[str, ...], seeds: tuple[int, ...] = (0,)) -> tuple[RunSpec, ...]:
+    return tuple(RunSpec(env, m, s) for m in methods for s in seeds)
 
 
 def _oracle(env: str, label: str) -> Step:
@@ -64,8 +66,8 @@ def status(results: str | Path) -> list[dict]:
     rows = []
     for step in QUEUE:
         for spec in step.specs:
-            total = sweep.config_of(spec, SCALE, PROFILE, step.overrides).run.outer_iterations
-            done = max(0, sweep.iterations_done(sweep.run_dir(Path(results), SCALE, PROFILE, spec)))
+            total = config_of(spec, SCALE, PROFILE, step.overrides).run.outer_iterations
+            done = max(0, stored_iterations(run_path(results, SCALE, PROFILE, spec)))
             rows.append({"step": step.name, "run": f"{spec.task}/{spec.method}/seed_{spec.seed}",
                          "done": done, "total": total})
     return rows

@@ -5,7 +5,7 @@ For every (task, method) with runs in a results tree at one scale: seconds per o
 iteration simulates, split into the policy's training batches (``env_steps``), the coverage
 rollouts (``eval_env_steps``) and the method's own rollouts (``teacher_env_steps_iter``: true
 label's and progress' labelling, the oracle's candidates, self-play's Alice). ``goalgan sweep
---dry-run`` projects from the same seconds (``sweep.projection``).
+--dry-run`` projects from the same seconds (``budget.projection``).
 
 Run: ``python -m goalgan_core.study.costs --scale quick [--tasks ant-maze free-ant]`` prints the
 markdown table docs/ant.md quotes.

@@ -11,7 +11,6 @@ writes ``REPRODUCTION.md`` and ``SUMMARY.md``.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import time
 from pathlib import Path
@@ -20,10 +19,12 @@ from typing import Optional, Sequence
 import pandas as pd
 
 from goalgan_core.errors import ConfigError, GoalGANError
-from goalgan_core.results import atomic_write_bytes, git_revision
-from goalgan_core.study.pointmass import load_study, run_study
-from goalgan_core.study.results_tree import run_paths
-from goalgan_core.study.sweep import RunSpec, duration, run_dir
+from goalgan_core.results import atomic_write_bytes
+from goalgan_core.study.figure_files import save  # noqa: F401  (the notebooks' figures.save)
+from goalgan_core.study.grid import RunSpec
+from goalgan_core.study.pointmass import run_study
+from goalgan_core.study.results_tree import load_runs, outer_iterations, run_paths
+from goalgan_core.study.status import duration
 
 FIGURES: dict[str, str] = {
     "fig01_environments": "paper Fig. 1: the tasks",
@@ -154,14 +155,14 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
     cost; otherwise they are a one-line error saying how to compute them, unless ``unfinished``:
     then the runs are read as far as they got (``in_progress`` says which), and missing ones left
     out. A failed run raises."""
-    from goalgan_core.study.sweep import dry_run
+    from goalgan_core.study.budget import dry_run
 
     table, seconds = dry_run(specs, scale, profile, results_dir)
     missing = int((table["state"] != "done").sum()) if len(table) else 0
     if missing and unfinished and not compute:
         for row in table[table["state"] != "done"].itertuples():
             log(f"{row.run}: {'not started' if row.state == 'new' else 'in progress'}, {row.iterations} outer iterations")
-        metrics = load_study(specs, scale, profile, Path(results_dir))
+        metrics = load_runs(results_dir, scale, profile, runs=specs)
         if metrics.empty:
             raise GoalGANError(f"none of the {len(specs)} runs this figure needs has started in {results_dir}")
         return metrics
@@ -177,64 +178,18 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
         failures = run_study(specs, scale, profile, Path(results_dir), jobs=jobs, log=log)
         if failures:
             raise GoalGANError(f"{len(failures)} run(s) failed; first: {failures[0]}")
-    return load_study(specs, scale, profile, Path(results_dir))
+    return load_runs(results_dir, scale, profile, runs=specs)
 
 
-def in_progress(metrics: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str,
-                results_dir: str | Path = "results") -> dict[str, str]:
-    """'task/method/seed_s' -> 'K/N outer iterations' for each run of ``metrics`` not finished yet."""
-    from goalgan_core.study.sweep import config_of
-
-    from goalgan_core.results import RunStore
-
+def in_progress(metrics: pd.DataFrame) -> dict[str, str]:
+    """'task/method/seed_s' -> 'K/N outer iterations' for each unfinished run of a ``runs()`` table
+    (N: the run's own budget; the queue's oracle runs stop at the paper's 214 / 263)."""
+    if metrics.empty:
+        return {}
     out = {}
-    for spec in specs:
-        rows = metrics[(metrics["task"] == spec.task) & (metrics["method"] == spec.method) & (metrics["seed"] == spec.seed)]
-        if not len(rows):
-            continue
-        try:  # the run's own budget (the queue's oracle runs stop at the paper's 214 / 263)
-            total = RunStore(run_path(spec, scale, profile, results_dir)).read_config().run.outer_iterations
-        except GoalGANError:
-            total = config_of(spec, scale, profile).run.outer_iterations
-        if len(rows) and rows["outer_iteration"].max() < total:
-            out[f"{spec.task}/{spec.method}/seed_{spec.seed}"] = f"{int(rows['outer_iteration'].max())}/{total}"
+    for (task, method, seed), rows in metrics[~metrics["finished"]].groupby(["task", "method", "seed"]):
+        out[f"{task}/{method}/seed_{seed}"] = f"{int(rows['outer_iteration'].max())}/{outer_iterations(rows['run_dir'].iloc[0])}"
     return out
-
-
-def run_path(spec: RunSpec, scale: str, profile: str, results_dir: str | Path) -> Path:
-    return run_dir(Path(results_dir), scale, profile, spec)
-
-
-def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
-    """Write ``name``.png, .pdf and .json (sidecar plus git revision) into ``figure_dir``.
-
-    Reproducibly: no creation date in the PDF, and a file whose content is unchanged is not
-    rewritten; when neither image changed, a sidecar that differs only in its git revision keeps
-    the old one. So re-plotting unchanged runs leaves ``git status`` clean, and a redrawn figure
-    names the revision that drew it."""
-    figure_dir = Path(figure_dir)
-    figure_dir.mkdir(parents=True, exist_ok=True)
-    paths, redrawn = [], False
-    for ext in ("png", "pdf"):
-        path = figure_dir / f"{name}.{ext}"
-        tmp = path.with_name(f".{path.name}.tmp.{ext}")
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", metadata={"CreationDate": None} if ext == "pdf" else None)
-        if path.exists() and path.read_bytes() == tmp.read_bytes():
-            tmp.unlink()
-        else:
-            os.replace(tmp, path)
-            redrawn = True
-        paths.append(path)
-    meta = {"figure": name, "git_revision": git_revision(), **sidecar}
-    path = figure_dir / f"{name}.json"
-    text = json.dumps(meta, indent=2, sort_keys=True, default=str)
-    try:
-        old = json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        old = None
-    if redrawn or old is None or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
-        atomic_write_bytes(path, text.encode())
-    return paths + [path]
 
 
 def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | Path, what: str,

@@ -8,15 +8,16 @@ figures come from the notebooks (``goalgan figures``, ``figures.py``).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Sequence
 
 import pandas as pd
 
-from goalgan_core.results import RunStore, atomic_write_bytes
-from goalgan_core.study.results_tree import run_paths
-from goalgan_core.study.sweep import RunSpec, run_dir, run_sweep
+from goalgan_core.results import RunStore
+from goalgan_core.study.figure_files import save
+from goalgan_core.study.grid import RunSpec
+from goalgan_core.study.results_tree import run_path, run_paths
+from goalgan_core.study.sweep import run_sweep
 
 NDIM_DIMS = (2, 3, 4, 5, 6)
 
@@ -36,26 +37,6 @@ def run_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path,
     return [f"{spec}: {error}" for spec, error in report.failed]
 
 
-def load_study(specs: Sequence[RunSpec], scale: str, profile: str, results: Path) -> pd.DataFrame:
-    """Metrics of every finished run, with env, task, dim, method and seed columns."""
-    frames = []
-    for spec in specs:
-        store = RunStore(run_dir(results, scale, profile, spec))
-        if not store.metrics_path.exists():
-            continue
-        frame = store.read_metrics()
-        frame = frame.assign(env=spec.env, task=spec.task, dim=spec.dim or 2, method=spec.method, seed=spec.seed)
-        frames.append(frame)
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-
-
-def write_figure(fig, path: Path, sidecar: dict) -> None:
-    """Save a figure and its JSON sidecar (what it shows, from which runs, at which scale)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    atomic_write_bytes(path.with_suffix(".json"), json.dumps(sidecar, indent=2, sort_keys=True).encode())
-
-
 def point_mass_figures(metrics: pd.DataFrame, scale: str, profile: str, results: Path, figures: Path) -> list[Path]:
     """Coverage curves of the two mazes and final coverage vs dimension of the N-dim point mass."""
     import matplotlib.pyplot as plt
@@ -70,30 +51,26 @@ def point_mass_figures(metrics: pd.DataFrame, scale: str, profile: str, results:
             continue
         fig, ax = plt.subplots(figsize=(5, 3.6))
         plot_coverage_curves(sub, ax=ax, title=f"{title} ({scale} scale, {profile} profile)")
-        path = figures / f"coverage_{env.replace('-', '_')}.png"
-        write_figure(fig, path, _sidecar(sub, scale, profile, results, CI_METHOD, f"coverage vs outer iteration, {title}"))
+        written += save(fig, f"coverage_{env.replace('-', '_')}", figures,
+                        _sidecar(sub, scale, profile, results, CI_METHOD, f"coverage vs outer iteration, {title}"))
         plt.close(fig)
-        written.append(path)
     if not metrics[(metrics["env"] == "point-maze") & (metrics["method"] == "goal-gan")].empty:
-        path = goal_snapshots_figure(metrics, scale, profile, results, figures)
-        if path is not None:
-            written.append(path)
+        paths = goal_snapshots_figure(metrics, scale, profile, results, figures)
+        written += paths
     nd = metrics[metrics["env"] == "point-nd"]
     if not nd.empty:
         last = nd.loc[nd.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
         fig, ax = plt.subplots(figsize=(5, 3.6))
         iters = int(last["outer_iteration"].max())
         plot_coverage_vs_dim(last, ax=ax, title=f"N-dim point mass, coverage after {iters} itr ({scale} scale)")
-        path = figures / "coverage_vs_dim_point_nd.png"
-        write_figure(fig, path, _sidecar(last, scale, profile, results, CI_METHOD,
-                                         f"coverage after {iters} outer iterations vs dimension N"))
+        written += save(fig, "coverage_vs_dim_point_nd", figures,
+                        _sidecar(last, scale, profile, results, CI_METHOD, f"coverage after {iters} outer iterations vs dimension N"))
         plt.close(fig)
-        written.append(path)
     return written
 
 
 def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, results: Path, figures: Path,
-                          env: str = "point-maze") -> Path | None:
+                          env: str = "point-maze") -> list[Path]:
     """Goals trained on (top) and coverage maps (bottom) of one Goal GAN run at three iterations:
     the point-mass analogue of the paper's Ant Maze Figs. 3 and 4."""
     import matplotlib.pyplot as plt
@@ -105,20 +82,18 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     seed = int(runs["seed"].min())
     last = int(runs[runs["seed"] == seed]["outer_iteration"].max())
     if last < 3:
-        return None
-    spec = RunSpec(env, "goal-gan", seed)
-    store = RunStore(run_dir(results, scale, profile, spec))
+        return []
+    store = RunStore(run_path(results, scale, profile, RunSpec(env, "goal-gan", seed)))
     if not (store.dir / "config.json").exists():
-        return None
+        return []
     iterations = snapshot_iterations(last)
     fig = goal_snapshot_grid(goal_snapshots(store, iterations), f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)")
-    path = figures / f"goals_coverage_{env.replace('-', '_')}.png"
     sidecar = {"figure": "training goals (green high reward, blue GOID, red low reward, grey < 2 attempts) "
                "and per-goal success (jet 0-1, 3 rollouts each)", "scale": scale, "profile": profile,
                "seeds": [seed], "iterations": iterations, "runs": [str(store.dir)]}
-    write_figure(fig, path, sidecar)
+    paths = save(fig, f"goals_coverage_{env.replace('-', '_')}", figures, sidecar)
     plt.close(fig)
-    return path
+    return paths
 
 
 SUMMARY_KEY = ["profile", "task", "method"]

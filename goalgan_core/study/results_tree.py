@@ -1,31 +1,35 @@
 """The study's results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/``.
 
-The one place that knows the layout: ``run_path`` builds a run's directory (``sweep.run_dir``
-for a ``RunSpec``), ``run_paths`` the directories of a metrics table (the figures' sidecars),
-``load_runs`` reads every run under a tree with the columns that name it and whether it is
-finished, so every loader agrees on what "finished" means (all of the config's outer
-iterations stored).
+The one place that knows the layout and what "finished" means:
+
+* ``run_path`` builds a run's directory (from a ``grid.RunSpec`` or any row with task, method and
+  seed), ``run_paths`` the directories of a metrics table (the figures' sidecars);
+* ``stored_iterations`` and ``finished``: a run is finished when all of its outer iterations are
+  stored (its config's count, or the count a caller is about to run it to);
+* ``load_runs`` reads the runs of a tree (all of them, or those of a grid) as one metrics table
+  with the columns that name each run and whether it is finished.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Any, Iterable, Optional
 
 import pandas as pd
 
 from goalgan_core.results import RunStore
 
 
-def run_path(results: str | Path, scale: str, profile: str, task: str, method: str, seed: int) -> Path:
-    """The directory of one run (``task``: the env name, ``point-nd-<N>`` for the N-dim point mass)."""
-    return Path(results) / scale / profile / task / method / f"seed_{seed}"
+def run_path(results: str | Path, scale: str, profile: str, run: Any) -> Path:
+    """The directory of one run: ``run`` has ``task`` (the env name, ``point-nd-<N>`` for the N-dim
+    point mass), ``method`` and ``seed``, as a ``grid.RunSpec`` or a row of a metrics table does."""
+    return Path(results) / scale / profile / run.task / run.method / f"seed_{int(run.seed)}"
 
 
 def run_paths(metrics: pd.DataFrame, results: str | Path, scale: str, profile: str) -> list[str]:
     """The directories of the runs a metrics table (task, method, seed columns) holds, sorted."""
     runs = metrics[["task", "method", "seed"]].drop_duplicates().sort_values(["task", "method", "seed"])
-    return [str(run_path(results, scale, profile, r.task, r.method, int(r.seed))) for r in runs.itertuples()]
+    return [str(run_path(results, scale, profile, r)) for r in runs.itertuples()]
 
 
 def task_env_dim(task: str) -> tuple[str, int]:
@@ -35,29 +39,62 @@ def task_env_dim(task: str) -> tuple[str, int]:
     return task, 2
 
 
+def stored_iterations(run_dir: str | Path) -> int:
+    """The last outer iteration a run directory holds; -1 where it holds none."""
+    store = RunStore(run_dir)
+    if not store.metrics_path.exists():
+        return -1
+    metrics = store.read_metrics()
+    return int(metrics["outer_iteration"].max()) if len(metrics) else -1
+
+
+def outer_iterations(run_dir: str | Path) -> int:
+    """The outer iterations a stored run is to reach, from its ``config.json`` (the raw manifest:
+    a plugin task's config would need its module to validate)."""
+    return int(RunStore(run_dir).read_manifest()["config"]["run"]["outer_iterations"])
+
+
+def finished(run_dir: str | Path, total: Optional[int] = None) -> bool:
+    """All of a run's outer iterations are stored: ``total`` of them, or where None the count its
+    own config asks for (a run with no config has not started)."""
+    if total is None:
+        if not (Path(run_dir) / "config.json").exists():
+            return False
+        total = outer_iterations(run_dir)
+    return _all_stored(stored_iterations(run_dir), total)
+
+
+def _all_stored(last_iteration: int, total: int) -> bool:
+    return last_iteration >= total
+
+
 def load_runs(results_dir: str | Path, scale: Optional[str] = None, profile: Optional[str] = None,
-              finished_only: bool = False) -> pd.DataFrame:
-    """Metrics of every run in a results tree, one row per stored outer iteration, with columns
-    scale, profile, task, env, dim, method, seed, finished (and the run's ``run_dir``)."""
+              finished_only: bool = False, runs: Optional[Iterable[Any]] = None) -> pd.DataFrame:
+    """Metrics of the runs in a results tree, one row per stored outer iteration, with columns
+    scale, profile, task, env, dim, method, seed, finished (``finished``) and the run's
+    ``run_dir``. ``runs`` (with ``scale`` and ``profile``): only these runs (``run_path``), in
+    their order; otherwise every run under the tree, sorted by directory."""
+    if runs is not None:
+        if scale is None or profile is None:
+            raise ValueError("load_runs(runs=...) needs the scale and profile of the runs")
+        paths = [run_path(results_dir, scale, profile, r) / "metrics.parquet" for r in runs]
+    else:
+        paths = sorted(Path(results_dir).glob(f"{scale or '*'}/{profile or '*'}/*/*/seed_*/metrics.parquet"))
     frames = []
-    pattern = f"{scale or '*'}/{profile or '*'}/*/*/seed_*/metrics.parquet"
-    for metrics_path in sorted(Path(results_dir).glob(pattern)):
+    for metrics_path in paths:
         run = metrics_path.parent
         seed_text = run.name.split("_", 1)[1]
-        if not seed_text.isdigit():
+        if not seed_text.isdigit() or not metrics_path.exists():
             continue
-        store = RunStore(run)
-        frame = store.read_metrics()
+        frame = RunStore(run).read_metrics()
         if frame.empty:
             continue
-        # the raw manifest: a plugin task's config would need its module to validate
-        total = store.read_manifest()["config"]["run"]["outer_iterations"]
-        finished = bool(frame["outer_iteration"].max() >= total)
-        if finished_only and not finished:
+        done = _all_stored(int(frame["outer_iteration"].max()), outer_iterations(run))
+        if finished_only and not done:
             continue
         task = run.parent.parent.name
         env, dim = task_env_dim(task)
         frames.append(frame.assign(scale=run.parents[3].name, profile=run.parents[2].name, task=task, env=env,
-                                   dim=dim, method=run.parent.name, seed=int(seed_text), finished=finished,
+                                   dim=dim, method=run.parent.name, seed=int(seed_text), finished=done,
                                    run_dir=str(run)))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

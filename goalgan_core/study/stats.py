@@ -9,14 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def iqm(scores: np.ndarray, axis: int = 0) -> np.ndarray:
-    """Interquartile mean: the mean of the middle 50% (25% trimmed on each side)."""
-    scores = np.sort(np.asarray(scores, dtype=np.float64), axis=axis)
-    n = scores.shape[axis]
-    lo, hi = int(np.floor(0.25 * n)), n - int(np.floor(0.25 * n))
-    return np.take(scores, np.arange(lo, hi), axis=axis).mean(axis=axis)
-
-
 def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: float = 0.95,
                  random_state: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Point estimate and (lower, upper) percentile-bootstrap interval per column.

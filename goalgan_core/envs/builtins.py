@@ -1,4 +1,7 @@
-"""Task factory (config -> GoalTask) and the gymnasium registrations.
+"""The built-in tasks' factories (config -> GoalTask) and their gymnasium registrations.
+
+The task registry is ``goalgan_core.tasks`` (one spec per task, ``make_task`` builds any task); this
+module holds what it registers for the built-ins.
 
 Registered ids (single env with Dict observations; ``gymnasium.make_vec`` gives the batched one):
 
@@ -19,7 +22,6 @@ import numpy as np
 
 from goalgan_core.config import EnvConfig, EvalConfig
 from goalgan_core.envs.base import GoalTask
-from goalgan_core.errors import ConfigError
 from goalgan_core.envs.maps import MULTI_PATH_MAZE, U_MAZE
 from goalgan_core.envs.maze import Maze, load_maze_file, parse_maze
 from goalgan_core.envs.point_mass import PointMassTask
@@ -52,16 +54,6 @@ def load_maze(env: EnvConfig) -> Maze:
     if env.name == "multi-path-maze":
         return parse_maze(MULTI_PATH_MAZE, source="multi_path_maze")
     return load_maze_file(env.maze_file)
-
-
-def builtin_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
-    """Build the built-in task an ``EnvConfig`` names (any task, user tasks included:
-    ``goalgan_core.tasks.make_task``)."""
-    if env.name not in BUILDERS:
-        raise ConfigError(f"env {env.name!r} is not a built-in task; build it with goalgan_core.tasks.make_task")
-    from goalgan_core.tasks import make_task  # tasks imports this module
-
-    return make_task(env, evaluation)
 
 
 def _ant_task(env: EnvConfig, evaluation: EvalConfig) -> GoalTask:

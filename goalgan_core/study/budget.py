@@ -1,0 +1,123 @@
+"""What a grid costs: the budget its stored runs spent, and the projection of what is left.
+
+``budget_table`` sums each (task, method)'s env steps and ``budget.json`` seconds; ``dry_run``
+lists each run's state and projected seconds (``projection``: measured here, priced by its env
+steps from another scale, or the task's default table) for ``goalgan sweep --dry-run``, the
+sweep's status line and the figures' set-up line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Optional, Sequence
+
+import pandas as pd
+
+from goalgan_core.config import SCALES
+from goalgan_core.results import RunStore
+from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.results_tree import run_path, stored_iterations
+from goalgan_core.study.status import run_name
+
+
+def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> pd.DataFrame:
+    """Per (env, method): runs, env steps (training and teacher), CPU and wall time."""
+    rows = []
+    for spec in specs:
+        path = run_path(out, scale, profile, spec)
+        metrics = RunStore(path).read_metrics()
+        if metrics.empty:
+            continue
+        budget = {"cpu_s": float("nan"), "wall_s": float("nan")}
+        with contextlib.suppress(FileNotFoundError, json.JSONDecodeError):
+            budget.update(json.loads((path / "budget.json").read_text()))
+        last = metrics.iloc[-1]
+        rows.append({"env": spec.task, "method": spec.method, "runs": 1, "env_steps": int(last["env_steps"]),
+                     "teacher_env_steps": int(last.get("teacher_env_steps", 0) or 0),
+                     "cpu_s": budget["cpu_s"], "wall_s": budget["wall_s"]})
+    if not rows:
+        return pd.DataFrame(columns=["env", "method", "runs", "env_steps", "teacher_env_steps", "cpu_s", "wall_s"])
+    table = pd.DataFrame(rows).groupby(["env", "method"], as_index=False).sum(min_count=1)
+    total = table.sum(numeric_only=True, min_count=1)
+    table = pd.concat([table, pd.DataFrame([{"env": "total", "method": "", **total.to_dict()}])], ignore_index=True)
+    return table.astype({"runs": int, "env_steps": int, "teacher_env_steps": int})
+
+
+def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
+            overrides: Optional[dict[str, str]] = None) -> tuple[pd.DataFrame, float]:
+    """The run list with each run's state and projected seconds, and the projected total
+    (``projection``: measured here, priced by its env steps from another scale, or the task's table)."""
+    per_itr, sources = projection(specs, scale, profile, out)
+    rows = []
+    for spec in specs:
+        total = config_of(spec, scale, profile, overrides).run.outer_iterations
+        done = max(0, stored_iterations(run_path(out, scale, profile, spec)))
+        state = "done" if done >= total else ("partial" if done > 0 else "new")
+        rows.append({"run": run_name(spec), "state": state, "iterations": f"{done}/{total}",
+                     "projected_s": max(0, total - done) * per_itr[spec], "source": sources[spec]})
+    table = pd.DataFrame(rows)
+    return table, float(table["projected_s"].sum()) if len(table) else 0.0
+
+
+def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
+    """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``."""
+    from goalgan_core.study.costs import run_costs
+
+    measured: dict[tuple[str, str], dict] = {}
+    for spec in specs:
+        if (spec.task, spec.method) not in measured:
+            costs = run_costs(run_path(out, scale, profile, spec))
+            if costs is not None:
+                measured[(spec.task, spec.method)] = costs
+    return measured
+
+
+def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
+               ) -> tuple[dict[RunSpec, float], dict[RunSpec, str]]:
+    """Each run's projected seconds per outer iteration and where the number comes from:
+
+    * ``measured here``: runs of its task and method at this scale in ``out``;
+    * ``steps from <scale>``: its method measured at another scale, priced at this scale's
+      seconds per env step of a method measured here on the same task (Goal GAN first): the
+      method's training steps at this scale (its config's TRPO budget), the coverage steps
+      measured here, and its own rollouts per iteration as measured at the other scale (the Ant
+      oracle's labelling settings do not change with the scale; true label's and progress'
+      labelling grows with the goals per iteration, so theirs project low);
+    * ``default table``: the task's ``TaskSpec.seconds_per_iteration``.
+    """
+    from goalgan_core.tasks import task_spec
+
+    anchors = ("goal-gan", "uniform")
+    wanted = [replace(s, method=m, seed=seed) for s in specs for m in dict.fromkeys((s.method,) + anchors)
+              for seed in range(10)]
+    by_scale = {sc: measured(wanted, sc, profile, out) for sc in SCALES}
+    per_itr, sources = {}, {}
+    for spec in specs:
+        key = (spec.task, spec.method)
+        if key in by_scale[scale]:
+            per_itr[spec], sources[spec] = by_scale[scale][key]["seconds"], "measured here"
+            continue
+        per_itr[spec], sources[spec] = task_spec(spec.env).seconds_per_iteration, "default table"
+        anchor = next((by_scale[scale][(spec.task, m)] for m in anchors if (spec.task, m) in by_scale[scale]), None)
+        other = next((sc for sc in SCALES if sc != scale and key in by_scale[sc]), None)
+        if anchor is None or other is None:
+            continue
+        cfg = config_of(spec, scale, profile)
+        training = cfg.trpo.inner_iterations * cfg.trpo.batch_size * (1 if cfg.trpo.batch_unit == "steps" else cfg.env.horizon)
+        steps = training + anchor["coverage"] + by_scale[other][key]["teacher"]
+        per_step = anchor["seconds"] / (anchor["training"] + anchor["coverage"] + anchor["teacher"])
+        per_itr[spec], sources[spec] = per_step * steps, f"steps from {other}"
+    return per_itr, sources
+
+
+def seconds_per_iteration(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[RunSpec, float]:
+    """Each run's projected seconds per outer iteration (``projection``)."""
+    return projection(specs, scale, profile, out)[0]
+
+
+def print_table(frame: pd.DataFrame, file=sys.stdout) -> None:
+    print(frame.to_string(index=False, float_format=lambda v: f"{v:,.1f}"), file=file)
