@@ -233,3 +233,16 @@ def test_json_values_and_set_text_convert_to_the_same_field_value(section, key, 
     from_text = ExperimentConfig.from_dict({section: {key: text}})
     assert from_json == from_text
     assert getattr(getattr(from_json, section), key) == (tuple(value) if isinstance(value, list) else value)
+
+
+def test_build_config_looks_its_task_up_once(monkeypatch):
+    """A gym: or module:factory task resolves its id or imports its module when its spec is looked
+    up, so build_config does that once and passes the spec down."""
+    from goalgan_core import profiles, tasks
+
+    calls = []
+    real = tasks.task_spec
+    monkeypatch.setattr(profiles, "task_spec", lambda name: calls.append(name) or real(name))
+    monkeypatch.setattr(tasks, "task_spec", lambda name: calls.append(name) or real(name))
+    build_config("gym:goalgan/PointMaze-v0", "uniform", scale="smoke")
+    assert calls == ["gym:goalgan/PointMaze-v0"]
