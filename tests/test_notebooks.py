@@ -204,3 +204,30 @@ def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_pa
     total = cfg.run.outer_iterations
     assert meta["in_progress"] == {"multi-path-maze/goal-gan/seed_0": f"2/{total}"}
     assert meta["not_started"] == ["uniform"] and meta["outer_iterations"] == 2
+
+
+COMMITTED = {  # the executed notebooks in git, and the parameters of the command that writes them
+    "paper_figures": {"scale": "quick", "results_dir": "results", "figure_dir": "paper_figures", "compute": True,
+                      "jobs": 2},  # make figures: goalgan figures --scale quick --jobs 2
+    "paper_figures/paper": {"scale": "paper", "results_dir": "results", "figure_dir": "paper_figures/paper",
+                            "compute": False, "unfinished": True},  # docs/ant.md's paper-scale redraw
+}
+
+
+@pytest.mark.parametrize("folder", list(COMMITTED))
+def test_the_committed_executed_notebooks_are_what_their_command_writes(folder):
+    """Each committed executed notebook holds its source notebook's code and records the
+    parameters its command passes, so that rerunning the command on a fresh clone leaves git
+    status clean (the images are held by test_the_shipped_form_of_the_runs_redraws_...)."""
+    import papermill
+
+    executed = sorted((repo_root() / folder).glob("*.ipynb"))
+    assert executed
+    for path in executed:
+        source = repo_root() / "notebooks" / path.name
+        declared = papermill.inspect_notebook(str(source))
+        expected = {k: v for k, v in COMMITTED[folder].items() if k in declared}
+        ran = nbformat.read(path, as_version=4)
+        assert ran.metadata["papermill"]["parameters"] == expected, path.name
+        code = [c.source for c in ran.cells if c.cell_type == "code" and "injected-parameters" not in c.metadata.get("tags", [])]
+        assert code == [c.source for c in nbformat.read(source, as_version=4).cells if c.cell_type == "code"], path.name
