@@ -45,6 +45,7 @@ def test_malformed_maze_file_is_reported_with_file_and_line(capsys, tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.slow
 def test_user_maze_file_runs(capsys, tmp_path):
     maze = tmp_path / "my_maze.txt"
     maze.write_text("; a small loop\ncell_size = 1.5\n#####\n#...#\n#.#.#\n#S..#\n#####\n")
@@ -53,6 +54,7 @@ def test_user_maze_file_runs(capsys, tmp_path):
     assert code == 0 and (tmp_path / "run" / "metrics.parquet").exists()
 
 
+@pytest.mark.slow
 def test_existing_run_needs_resume_and_is_not_damaged(capsys, tmp_path):
     out = str(tmp_path / "run")
     args = ["run", "--env", "point-maze", "--scale", "smoke", "--set", "run.outer_iterations=1", "--out", out,
@@ -124,6 +126,7 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
     assert "differs from outer iteration 3 on (of 0-4): coverage" in out and "on the same kind of machine" in out
 
 
+@pytest.mark.slow
 def test_spot_check_of_the_cheapest_shipped_goal_gan_run_prints_a_verdict(capsys, tmp_path):
     """What `make figures` ends with, on the runs committed in results/: the first outer
     iteration of the cheapest Goal GAN run recomputed from its seed. The verdict says first

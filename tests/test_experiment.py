@@ -31,6 +31,7 @@ def _run_files(path):
     return files, _metrics(RunStore(path).read_metrics())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env", ["point-maze", "ant-maze"])
 def test_a_run_in_chunks_ends_bit_identical_to_an_uninterrupted_one(env, tmp_path, capsys):
     from goalgan_core.cli import main

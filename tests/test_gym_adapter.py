@@ -105,6 +105,7 @@ def test_goal_gan_on_gymnasium_robotics_point_maze_raises_coverage():
     assert metrics["coverage"].iloc[-3:].mean() > metrics["coverage"].iloc[0] + 0.1
 
 
+@pytest.mark.slow
 def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
     text = (repo_root() / "README.md").read_text()
     block = text.split("### Your own goal environment")[1].split("```python")[1].split("```")[0]

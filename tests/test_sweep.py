@@ -145,6 +145,7 @@ def test_two_concurrent_sweeps_on_one_directory(reference, tmp_path):
         assert log.count("--- ") == 1
 
 
+@pytest.mark.slow
 def test_a_failing_run_is_reported_and_the_others_finish(tmp_path, capsys):
     broken = run_path(tmp_path, SCALE, PROFILE, GRID[0])
     broken.mkdir(parents=True)
@@ -187,6 +188,7 @@ def test_a_sweep_past_its_deadline_starts_nothing(tmp_path):
     assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))
 
 
+@pytest.mark.slow
 def test_ray_tasks_get_the_cpus_and_threads_they_ask_for(monkeypatch):
     ray = pytest.importorskip("ray")
     from goalgan_core.study.executors import ray_task_options
