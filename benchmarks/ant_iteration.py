@@ -11,11 +11,17 @@ steps, labels, GAN, coverage of the test goals) after its iteration 0, split int
 * ``other``        what is left of the iteration
 (coverage rollouts count towards physics, policy and bookkeeping like the training rollouts),
 
-then measures the floor: raw ``mujoco.rollout`` of 128 open-loop ants with random controls
-(the untrained policy's control distribution) for as many env steps as the iteration took
-(training, coverage and teacher rollouts),
-on the same threads, in 500-step episodes from the reset pose. The ratio iteration / floor is
-the figure of merit (target <= 1.6).
+then measures two floors on the same threads:
+
+* ``replay_all``: raw ``mujoco.rollout`` replaying every episode the iteration simulated (the five
+  TRPO batches and the coverage rollouts), open loop from the reset pose with their own controls,
+  128 at a time. The physics is deterministic, so this simulates the same trajectories; it is the
+  floor the iteration is measured against (target: iteration <= 1.25x it). The coverage
+  episodes' controls come from evaluating the same policy again after the timed iteration (the
+  evaluation's random stream is fixed per iteration, so it gives the same episodes), so recording
+  them costs the timed iteration nothing.
+* ``raw_rollout_s``: 128 open-loop ants with random controls (the untrained policy's control
+  distribution) for as many env steps as the iteration took, in 500-step episodes.
 
 Run: ``python benchmarks/ant_iteration.py [--env ant-maze|free-ant] [--quick]``; writes
 benchmarks/ant_iteration_<env>.json (not with --quick, which only checks that it runs).
@@ -162,6 +168,29 @@ def replay_seconds(model: mujoco.MjModel, init_state: np.ndarray, episodes: list
     return elapsed, steps
 
 
+def coverage_batch(exp):
+    """The coverage evaluation of ``exp``'s current policy again, recorded (actions and all): the
+    same episodes the iteration's own evaluation ran, as its random stream is fixed per iteration."""
+    import goalgan_core.evaluation as evaluation
+    from goalgan_core.rollouts import collect
+
+    recorded = []
+
+    def recording(task, act, goals, next_goals, rng, *, n_episodes, horizon=None, n_slots=128, **kw):
+        batch = collect(task, act, goals, next_goals, rng, budget=n_episodes, unit="episodes", horizon=horizon,
+                        n_slots=n_slots, **kw)
+        recorded.append(batch)
+        return batch.episodes
+
+    timed = evaluation.run_episodes
+    evaluation.run_episodes = recording
+    try:
+        again = exp.evaluate()
+    finally:
+        evaluation.run_episodes = timed
+    return recorded[0], again.coverage
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="ant-maze", choices=("ant-maze", "free-ant"))
@@ -177,11 +206,11 @@ def main() -> None:
     batches = []
     update = exp.policy_update
 
-    def keep_first_batch(batch):
-        batches.append(batch) if not batches else None
+    def keep_batch(batch):
+        batches.append(batch)
         return update(batch)
 
-    exp.policy_update = keep_first_batch
+    exp.policy_update = keep_batch
     before = exp.env_steps
     start = time.perf_counter()
     row = exp.step()
@@ -198,6 +227,11 @@ def main() -> None:
     batch = batches[0]
     first_physics = timers.first_collect_physics
     replay_s, replay_steps = replay_seconds(exp.task.model, init, episode_controls(batch), threads)
+    training = [e for b in batches for e in episode_controls(b)]
+    recorded, coverage_again = coverage_batch(exp)
+    assert coverage_again == row["coverage"], "the evaluation again gave other episodes"
+    coverage = episode_controls(recorded)
+    all_s, all_steps = replay_seconds(exp.task.model, init, training + coverage, threads)
     print(f"Ant outer iteration ({args.env}, code profile, {'smoke' if args.quick else 'paper'} budget, "
           f"{threads} threads, {platform.machine()}, mujoco {mujoco.__version__}): {env_steps} env steps "
           f"(training, coverage, teacher); {timers.stepped} ant-steps simulated")
@@ -206,11 +240,17 @@ def main() -> None:
     print(f"  {'iteration':12s} {total:7.2f} s")
     print(f"  raw mujoco.rollout of the same steps: {floor:.2f} s -> iteration / floor = {total / floor:.2f}x "
           f"(target <= 1.6x)")
+    print(f"  every episode of the iteration ({len(training)} training, {len(coverage)} coverage; {all_steps} "
+          f"steps) replayed open loop by raw mujoco.rollout: {all_s:.2f} s -> iteration / replay = "
+          f"{total / all_s:.2f}x (target <= 1.25x), physics / replay = {s['physics'] / all_s:.2f}x")
     print(f"  first TRPO batch ({replay_steps} steps): our physics {first_physics:.2f} s, raw mujoco.rollout "
           f"replaying its episodes open loop {replay_s:.2f} s ({first_physics / replay_s:.2f}x); random controls "
           f"{floor * replay_steps / env_steps:.2f} s")
     out = {"env": args.env, "threads": threads, "env_steps": env_steps, "ant_steps_simulated": timers.stepped, "iteration_s": total,
            "phases_s": phases, "raw_rollout_s": floor, "ratio": total / floor,
+           "replay_all": {"steps": all_steps, "training_episodes": len(training), "coverage_episodes": len(coverage),
+                          "replay_raw_rollout_s": all_s, "iteration_over_replay": total / all_s,
+                          "physics_over_replay": s["physics"] / all_s},
            "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
            "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
