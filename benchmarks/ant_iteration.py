@@ -221,6 +221,7 @@ def main() -> None:
     phases = {"physics": s["physics"], "policy": s["policy"], "bookkeeping": collect_rest, "trpo": s["trpo"],
               "gan": s["gan"], "other": total - s["collect"] - s["trpo"] - s["gan"]}
     threads = run_threads()
+    stepped = timers.stepped  # before the coverage is evaluated again below
     init = np.empty(mujoco.mj_stateSize(exp.task.model, STATE))
     init[:] = exp.task.reset_batch(1, None)[0, :len(init)]
     floor = raw_rollout_seconds(exp.task.model, init, env_steps, threads)
@@ -234,7 +235,7 @@ def main() -> None:
     all_s, all_steps = replay_seconds(exp.task.model, init, training + coverage, threads)
     print(f"Ant outer iteration ({args.env}, code profile, {'smoke' if args.quick else 'paper'} budget, "
           f"{threads} threads, {platform.machine()}, mujoco {mujoco.__version__}): {env_steps} env steps "
-          f"(training, coverage, teacher); {timers.stepped} ant-steps simulated")
+          f"(training, coverage, teacher); {stepped} ant-steps simulated")
     for name, sec in phases.items():
         print(f"  {name:12s} {sec:7.2f} s  {100 * sec / total:5.1f} %")
     print(f"  {'iteration':12s} {total:7.2f} s")
@@ -242,15 +243,15 @@ def main() -> None:
           f"(target <= 1.6x)")
     print(f"  every episode of the iteration ({len(training)} training, {len(coverage)} coverage; {all_steps} "
           f"steps) replayed open loop by raw mujoco.rollout: {all_s:.2f} s -> iteration / replay = "
-          f"{total / all_s:.2f}x (target <= 1.25x), physics / replay = {s['physics'] / all_s:.2f}x")
+          f"{total / all_s:.2f}x (target <= 1.25x), physics / replay = {phases['physics'] / all_s:.2f}x")
     print(f"  first TRPO batch ({replay_steps} steps): our physics {first_physics:.2f} s, raw mujoco.rollout "
           f"replaying its episodes open loop {replay_s:.2f} s ({first_physics / replay_s:.2f}x); random controls "
           f"{floor * replay_steps / env_steps:.2f} s")
-    out = {"env": args.env, "threads": threads, "env_steps": env_steps, "ant_steps_simulated": timers.stepped, "iteration_s": total,
+    out = {"env": args.env, "threads": threads, "env_steps": env_steps, "ant_steps_simulated": stepped, "iteration_s": total,
            "phases_s": phases, "raw_rollout_s": floor, "ratio": total / floor,
            "replay_all": {"steps": all_steps, "training_episodes": len(training), "coverage_episodes": len(coverage),
                           "replay_raw_rollout_s": all_s, "iteration_over_replay": total / all_s,
-                          "physics_over_replay": s["physics"] / all_s},
+                          "physics_over_replay": phases["physics"] / all_s},
            "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
            "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
