@@ -6,8 +6,9 @@ paper`` for the 100 000-step batches), each in a fresh process with ``GOALGAN_NU
 and ``native``, alternating, ``--repeats`` times, at one thread (as the queue runs). The
 baseline is ``native`` measured in the same run; the figure is the ratio of the medians.
 
-Run: ``python benchmarks/numerics.py [--quick] [--repeats N]``; writes benchmarks/numerics.json
-(not with --quick, which only checks that it runs). Each iteration is split into TRPO (baseline,
+Run: ``python benchmarks/numerics.py [--quick] [--repeats N] [--ant-scale quick|paper]``; writes
+benchmarks/numerics.json (``--ant-scale paper``: numerics_ant_paper.json; not with --quick, which
+only checks that it runs). Each iteration is split into TRPO (baseline,
 GAE, updates), labels and GAN, and the rest (rollouts: training and coverage).
 """
 
@@ -85,7 +86,8 @@ def main() -> None:
         for name in split["pinned"]:
             print(f"  {name:18s} pinned {split['pinned'][name]:6.2f} s  native {split['native'][name]:6.2f} s")
     if not args.quick:
-        Path(__file__).with_name("numerics.json").write_text(json.dumps(result, indent=2))
+        name = "numerics.json" if args.ant_scale == "quick" else f"numerics_ant_{args.ant_scale}.json"
+        Path(__file__).with_name(name).write_text(json.dumps(result, indent=2))
 
 
 if __name__ == "__main__":
