@@ -141,15 +141,14 @@ def make_task(env: EnvConfig, evaluation: EvalConfig | None = None) -> GoalTask:
     A user's factory that raises is a one-line error naming the task (a built-in's is a bug: its
     traceback is kept)."""
     spec = check_env(env)
-    if spec in BUILTIN_TASKS:
+    try:
         task = spec.factory(env, evaluation or EvalConfig())
-    else:
-        try:
-            task = spec.factory(env, evaluation or EvalConfig())
-        except GoalGANError:
+    except GoalGANError:
+        raise
+    except Exception as err:
+        if spec in BUILTIN_TASKS:
             raise
-        except Exception as err:
-            detail = " ".join(str(err).split()) or "no message"
-            raise ConfigError(f"env {env.name!r}: its factory raised {type(err).__name__} ({detail})") from None
+        detail = " ".join(str(err).split()) or "no message"
+        raise ConfigError(f"env {env.name!r}: its factory raised {type(err).__name__} ({detail})") from None
     task.only_feasible = env.only_feasible
     return task
