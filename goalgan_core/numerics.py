@@ -55,6 +55,12 @@ MODE_VAR = "GOALGAN_NUMERICS"
 
 MODES = ("pinned", "native")
 
+PIN = 2
+"""The pin's version, recorded with every pinned run: 1, the environment table above alone; 2,
+also the correctly rounded square roots of ``learner.exact`` (torch's own square root returns
+other bits on other CPU kinds, under the table too). A run started under pin 1 may continue
+under pin 2 (``upgrades``); the run store records from which outer iteration."""
+
 OPENBLAS_CORE = "Haswell"
 """OpenBLAS's kernel family under the pin (threadpoolctl reports it as the BLAS 'architecture')."""
 
@@ -157,12 +163,16 @@ def _openblas_core() -> str:
 
 
 def _numpy_avx512() -> bool:
-    """Whether numpy's own loops may dispatch to AVX-512 in this process."""
+    """Whether numpy's own loops may dispatch to AVX-512 in this process.
+
+    numpy's loops are chosen among its dispatch targets (``__cpu_dispatch__``); a target switched
+    off by ``NPY_DISABLE_CPU_FEATURES`` reads False in ``__cpu_features__``, while the CPU's own
+    AVX-512 features (AVX512F, ...) still read True there. So the targets are what is read back."""
     try:
-        from numpy._core._multiarray_umath import __cpu_features__
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
     except ImportError:  # numpy < 2
-        from numpy.core._multiarray_umath import __cpu_features__
-    return any(v for k, v in __cpu_features__.items() if k.startswith("AVX512") or k == "X86_V4")
+        from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    return any(__cpu_features__.get(t, False) for t in __cpu_dispatch__ if t.startswith("AVX512") or t == "X86_V4")
 
 
 def observed() -> dict[str, str]:
@@ -189,6 +199,8 @@ def settings() -> dict[str, object]:
     if _STATE["mode"] == "pinned" and _STATE["unsupported"]:
         out["mode"] = "native"
         out["why_native"] = str(_STATE["unsupported"])
+    if out["mode"] == "pinned":
+        out["pin"] = PIN
     return out
 
 
@@ -214,14 +226,23 @@ def check() -> None:
                           "this machine's own kernels, bit-identical only on this CPU kind)")
 
 
+def _key(s: dict | None) -> tuple:
+    if not s or s.get("mode") != "pinned":
+        return ("native",)
+    return ("pinned", int(s.get("pin", 1)), tuple(sorted((s.get("observed") or {}).items())))
+
+
 def same(stored: dict | None, current: dict | None) -> bool:
     """Whether two runs' recorded numerics choose the same kernels (a run without a record was
-    computed natively)."""
-    def key(s: dict | None) -> tuple:
-        if not s or s.get("mode") != "pinned":
-            return ("native",)
-        return ("pinned", tuple(sorted((s.get("observed") or {}).items())))
-    return key(stored) == key(current)
+    computed natively; a pinned record without a version, under pin 1)."""
+    return _key(stored) == _key(current)
+
+
+def upgrades(stored: dict | None, current: dict | None) -> bool:
+    """Whether ``current`` is ``stored``'s pin at a later version, with the same kernels read back:
+    a run may go on that way (pin 1 did not give the same bits on other CPU kinds either)."""
+    a, b = _key(stored), _key(current)
+    return a[0] == b[0] == "pinned" and a[1] < b[1] and a[2] == b[2]
 
 
 def describe(s: dict | None) -> str:
@@ -229,7 +250,8 @@ def describe(s: dict | None) -> str:
     if not s:
         return "native (not recorded)"
     seen = s.get("observed") or {}
-    return f"{s.get('mode', '?')} ({', '.join(f'{k} {v}' for k, v in sorted(seen.items()))})"
+    mode = f"pinned (pin {s.get('pin', 1)}, " if s.get("mode") == "pinned" else f"{s.get('mode', '?')} ("
+    return mode + ", ".join(f"{k} {v}" for k, v in sorted(seen.items())) + ")"
 
 
 def cpu_kind() -> str:

@@ -103,13 +103,20 @@ def machine() -> dict[str, str]:
 
 
 def _check_numerics(run_dir: Path, stored: dict | None) -> None:
-    """A run continues under the numerics it started with, so that it stays one computation."""
+    """A run continues under the numerics it started with, so that it stays one computation (or
+    under a later version of the same pin, ``numerics.upgrades``, which ``RunStore`` records)."""
     current = numerics.settings()
-    if not numerics.same(stored, current):
+    if not numerics.same(stored, current) and not numerics.upgrades(stored, current):
         want = "pinned" if stored and stored.get("mode") == "pinned" else "native"
         raise ResultsError(f"{run_dir} was computed with {numerics.describe(stored)} numerics and this process has "
                            f"{numerics.describe(current)}; continue it with {numerics.MODE_VAR}={want} "
                            "(on a CPU that can run those kernels) or start a new --out")
+
+
+def latest_numerics(manifest: dict[str, Any]) -> dict | None:
+    """The numerics a run computes its next iteration under: its last ``resumed`` record's, else
+    the ones it started with."""
+    return (manifest.get("resumed") or [manifest])[-1].get("numerics")
 
 
 NOT_CODE = ("paper_figures", "results", "docs", "*.md", ".gitignore")
@@ -174,11 +181,12 @@ class RunStore:
                 diff = _first_difference(stored.to_dict(), cfg.to_dict())
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
-            _check_numerics(self.dir, manifest.get("numerics"))
+            _check_numerics(self.dir, latest_numerics(manifest))
             stored_object = manifest.get("task_object")
             if stored_object != task_object:
                 raise ResultsError(f"{self.dir} holds a run of the task {stored_object or cfg.env.name!r}, "
                                    f"not {task_object or cfg.env.name!r}; resume with the same task= or use another --out")
+            self._record_resume(manifest)
             return stored, self.state_path.exists()
         if self.dir.exists() and any(p for p in self.dir.iterdir()
                                      if not p.name.startswith(".") and p.name not in BOOKKEEPING_FILES):
@@ -196,6 +204,19 @@ class RunStore:
             manifest["task_object"] = task_object
         atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())
         return cfg, False
+
+    def _record_resume(self, manifest: dict[str, Any]) -> None:
+        """Where a run goes on on another machine or under a later pin, append to config.json's
+        ``resumed`` list from which outer iteration, with the machine, numerics and git revision
+        (the run's own record stays as it started). Its stored metrics then span both, so it
+        recomputes bit for bit only up to there; ``goalgan reproduce`` says so."""
+        last = (manifest.get("resumed") or [manifest])[-1]
+        now = {"machine": machine(), "numerics": numerics.settings(), "git_revision": git_revision()}
+        if last.get("machine") == now["machine"] and numerics.same(last.get("numerics"), now["numerics"]):
+            return
+        now["from_outer_iteration"] = int(self.load_state()["iteration"]) + 1 if self.state_path.exists() else 0
+        manifest["resumed"] = [*manifest.get("resumed", []), now]
+        atomic_write_bytes(self.dir / "config.json", json.dumps(manifest, indent=2, sort_keys=True).encode())
 
     def read_manifest(self) -> dict[str, Any]:
         path = self.dir / "config.json"

@@ -107,3 +107,72 @@ def test_the_reference_runs_recompute_bit_for_bit_on_the_cpu_kinds_they_held_on(
     if kind not in held:
         pytest.skip(f"CPU kind {kind!r} not yet checked; here: " + " | ".join(str(v) for v in verdicts))
     assert all(v.first_difference is None for v in verdicts), [str(v) for v in verdicts]
+
+
+def test_the_square_roots_on_the_computing_path_are_the_correctly_rounded_ones():
+    """learner.exact.sqrt against Python's math.sqrt (IEEE 754's correctly rounded root; a float32
+    input's root in float64, rounded once to float32, is its correctly rounded float32 root):
+    every bit, for contiguous, strided and 0-dim tensors of both precisions."""
+    import math
+
+    import torch
+
+    from goalgan_core.learner import exact
+
+    values = torch.rand(20_000, generator=torch.Generator().manual_seed(0), dtype=torch.float64) * 10
+    for dtype in (torch.float32, torch.float64):
+        x = values.to(dtype)
+        want = torch.tensor([math.sqrt(float(v)) for v in x], dtype=torch.float64).to(dtype)
+        assert torch.equal(exact.sqrt(x), want) and exact.sqrt(x).dtype == dtype
+        assert torch.equal(exact.sqrt(x[::3]), want[::3])
+        assert all(exact.sqrt(x[i]).shape == () and float(exact.sqrt(x[i])) == float(want[i]) for i in range(50))
+
+
+def test_the_goal_gans_rmsprop_is_torchs_with_only_the_square_root_changed(monkeypatch):
+    """With torch's square root put back, learner.exact.RMSprop takes torch.optim.RMSprop's steps
+    bit for bit (same parameters and state after 20 steps from the same gradients): the optimiser
+    is torch's, state dicts load either way, and only the root's rounding differs."""
+    import torch
+
+    from goalgan_core.learner import exact
+
+    monkeypatch.setattr(exact, "sqrt", torch.sqrt)
+    gen = torch.Generator().manual_seed(1)
+    ours, theirs = (torch.nn.Linear(5, 3) for _ in range(2))
+    theirs.load_state_dict(ours.state_dict())
+    opts = [exact.RMSprop(ours.parameters(), lr=1e-3, alpha=0.9, eps=1e-10),
+            torch.optim.RMSprop(theirs.parameters(), lr=1e-3, alpha=0.9, eps=1e-10)]
+    for _ in range(20):
+        x = torch.randn(8, 5, generator=gen)
+        for net, opt in zip((ours, theirs), opts):
+            opt.zero_grad()
+            net(x).pow(2).mean().backward()
+            opt.step()
+    assert all(torch.equal(a, b) for a, b in zip(ours.state_dict().values(), theirs.state_dict().values()))
+    sa, sb = (o.state_dict()["state"] for o in opts)
+    assert all(torch.equal(sa[k][f], sb[k][f]) for k in sa for f in ("step", "square_avg"))
+
+
+@pytest.mark.slow
+def test_a_run_of_pin_1_goes_on_under_pin_2_and_a_resume_elsewhere_is_recorded(tmp_path):
+    """A run whose record says pin 1 (no version) continues under pin 2, and config.json then says
+    from which outer iteration, on which machine and under which numerics; resuming again there
+    adds nothing, and a run still refuses other kernels (native)."""
+    from goalgan_core import build_config, run_experiment
+
+    cfg = build_config("point-nd", dim=2, scale="smoke", profile="code")
+    run_experiment(cfg, tmp_path / "run", until_iteration=2)
+    store = RunStore(tmp_path / "run")
+    manifest = store.read_manifest()
+    del manifest["numerics"]["pin"]
+    manifest["machine"] = {**manifest["machine"], "cpu": "another CPU"}
+    (store.dir / "config.json").write_text(json.dumps(manifest))
+    run_experiment(cfg, tmp_path / "run", resume=True, until_iteration=3)
+    resumed = store.read_manifest()["resumed"]
+    assert [r["from_outer_iteration"] for r in resumed] == [3]
+    assert resumed[0]["numerics"] == numerics.settings() and resumed[0]["numerics"]["pin"] == numerics.PIN == 2
+    assert store.read_manifest()["numerics"] == manifest["numerics"]  # the run's own record stays
+    run_experiment(cfg, tmp_path / "run", resume=True)
+    assert len(store.read_manifest()["resumed"]) == 1
+    assert not numerics.upgrades(numerics.settings(), {**numerics.settings(), "pin": 1})
+    assert not numerics.upgrades({"mode": "native"}, numerics.settings())

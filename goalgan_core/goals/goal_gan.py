@@ -20,6 +20,7 @@ from torch import nn
 from goalgan_core.config import GoalsConfig
 from goalgan_core.goals.base import GoalGenerator, GoalOutcomes
 from goalgan_core.goals.replay import GoalReplay
+from goalgan_core.learner.exact import RMSprop
 
 
 def discriminator_loss(d_real: torch.Tensor, labels: torch.Tensor, d_fake: torch.Tensor,
@@ -60,8 +61,9 @@ class GoalGAN:
         self.generator = _mlp([cfg.noise_dim, *cfg.generator_hidden, goal_dim], nn.ReLU(), nn.Tanh())
         self.discriminator = _mlp([goal_dim, *cfg.discriminator_hidden, 1], d_act, None)
         # TF1 RMSProp defaults of the authors' code: decay 0.9, tiny epsilon
-        self.g_opt = torch.optim.RMSprop(self.generator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
-        self.d_opt = torch.optim.RMSprop(self.discriminator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
+        # (torch's RMSprop with a square root whose bits do not depend on the CPU: learner.exact)
+        self.g_opt = RMSprop(self.generator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
+        self.d_opt = RMSprop(self.discriminator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
         if cfg.rmsprop_init:
             for opt in (self.g_opt, self.d_opt):
                 _start_accumulators(opt, cfg.rmsprop_init)
@@ -117,7 +119,7 @@ class GoalGAN:
         self.d_opt.load_state_dict(state["d_opt"])
 
 
-def _start_accumulators(opt: torch.optim.RMSprop, value: float) -> None:
+def _start_accumulators(opt: RMSprop, value: float) -> None:
     """Start RMSProp's squared-gradient averages at ``value`` (TF1 starts them at 1, torch at 0);
     torch keeps a parameter's state if it exists before the first step."""
     for group in opt.param_groups:

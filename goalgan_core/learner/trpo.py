@@ -16,6 +16,7 @@ import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from goalgan_core.config import TRPOConfig
+from goalgan_core.learner import exact
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.chunked import ChunkedBatch
 from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
@@ -121,7 +122,7 @@ def _trust_region_step(params: list[torch.Tensor], loss: float, g: torch.Tensor,
     search (``evaluate(x)`` sets the parameters to x and returns the surrogate loss and mean KL)."""
     direction = conjugate_gradient(fisher_vector_product, g, iters=cfg.cg_iters)
     shs = direction @ fisher_vector_product(direction)
-    step = torch.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction
+    step = exact.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction  # torch.sqrt's bits depend on the CPU
     x0 = parameters_to_vector(params).detach()
     x, ok, n = backtracking_line_search(evaluate, x0, step, loss, cfg.max_kl, cfg.backtrack_ratio,
                                         cfg.max_backtracks)
