@@ -23,6 +23,11 @@ variable                    value                what it chooses
 
 MuJoCo is built for one instruction set and does not dispatch at run time, so it needs no pin.
 
+One kernel is not chosen by any variable: torch's square root of a CPU tensor returns other bits on
+other CPU kinds, whatever the table says. The computing path takes its square roots from numpy
+instead (``learner.exact``: correctly rounded, the same on every CPU); that is the pin's version 2
+(``PIN``), which every pinned run records.
+
 ``import goalgan_core`` applies the pin (``apply``) before it imports numpy or torch, so every
 process that computes (``goalgan run``, sweep and Ray workers, ``goalgan reproduce``, notebooks,
 the tests) computes with it, and processes it starts inherit it. Two exceptions:

@@ -174,5 +174,7 @@ def test_a_run_of_pin_1_goes_on_under_pin_2_and_a_resume_elsewhere_is_recorded(t
     assert store.read_manifest()["numerics"] == manifest["numerics"]  # the run's own record stays
     run_experiment(cfg, tmp_path / "run", resume=True)
     assert len(store.read_manifest()["resumed"]) == 1
+    verdict = reproduce(tmp_path / "run", tmp_path / "again", until_iteration=1)
+    assert verdict.resumed_from == 3 and "another machine or pin from outer iteration 3" in str(verdict)
     assert not numerics.upgrades(numerics.settings(), {**numerics.settings(), "pin": 1})
     assert not numerics.upgrades({"mode": "native"}, numerics.settings())

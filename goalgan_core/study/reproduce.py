@@ -33,6 +33,7 @@ class Verdict(NamedTuple):
     stored_numerics: dict | None = None  # numerics.settings() of the stored run (None: native, not recorded)
     this_numerics: dict | None = None
     spread: Spread | None = None  # the recomputed coverage against the stored seeds of the same config
+    resumed_from: int | None = None  # the first outer iteration stored on another machine or pin (config.json's resumed)
 
     @property
     def same_numerics(self) -> bool:
@@ -44,6 +45,9 @@ class Verdict(NamedTuple):
         else:
             head = (f"other numerics (stored {numerics.describe(self.stored_numerics)}, "
                     f"recomputed {numerics.describe(self.this_numerics)}: the bits are not expected to match)")
+        if self.resumed_from is not None:
+            head += (f"; the stored run went on on another machine or pin from outer iteration {self.resumed_from} "
+                     "(config.json's resumed), so its bits can match only before it")
         if self.first_difference is None:
             return f"{head}; identical: the metrics of outer iterations 0-{self.iterations} match bit for bit"
         text = (f"{head}; differs from outer iteration {self.first_difference} on (of 0-{self.iterations}): "
@@ -140,8 +144,9 @@ def reproduce(run_dir: str | Path, out_dir: str | Path | None = None, progress: 
         first, columns = compare_policies(Path(run_dir), out, last)
     manifest = store.read_manifest()
     spread = coverage_spread(Path(run_dir), recomputed) if first is not None else None
+    resumed = [r.get("from_outer_iteration") for r in manifest.get("resumed", [])]
     return Verdict(last, first, columns, out, manifest.get("machine"), machine(), manifest.get("numerics"),
-                   numerics.settings(), spread)
+                   numerics.settings(), spread, resumed[0] if resumed else None)
 
 
 def compare_policies(stored_dir: Path, recomputed_dir: Path, iteration: int) -> tuple[int | None, tuple[str, ...]]:
