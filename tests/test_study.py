@@ -57,7 +57,8 @@ def test_reproduction_report_from_real_runs(tmp_path):
     assert f"| {uniform:.2f} (seed 0 at iter 4) |" in rows["N4", "uniform", "2"]  # one seed: no interval
     all_iterations = load_runs(tmp_path, "smoke", "code", runs=specs).query("method == 'uniform'")["coverage"]
     assert len(all_iterations) == 5  # iterations 0-4: fewer than ten, so 'last 10' is the mean of all of them
-    assert f"(seed 0 at iter 4) | {all_iterations.mean():.2f} |" in rows["N4", "uniform", "2"]
+    last10 = float(rows["N4", "uniform", "2"].split("(seed 0 at iter 4) | ")[1].split(" |")[0])
+    assert abs(last10 - all_iterations.mean()) <= 0.005 + 1e-12  # two decimals; a mean on a .xx5 tie may round either way
     assert "no runs" in rows["N3", "gan-fit-all", "3"]
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A1 "))
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A4 "))  # computed from runs
