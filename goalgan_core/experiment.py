@@ -231,10 +231,13 @@ def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progre
     rows: list[dict[str, Any]] = []
     if resuming:
         exp.load_state_dict(store.load_state())
+        store.record_resume(exp.iteration + 1)  # only where the machine or pin changed
         rows = [r for r in store.read_metrics().to_dict("records") if r["outer_iteration"] <= exp.iteration]
         if rows and "wall_time_s" in rows[-1] and pd.notna(rows[-1]["wall_time_s"]):
             exp.wall_time = float(rows[-1]["wall_time_s"])
     else:
+        if store is not None and resume:  # a stored config without a state: computed again from 0
+            store.record_resume(0)
         rows.append(exp.start())
         if store is not None:
             _save_iteration(store, exp, rows, first=True)

@@ -113,10 +113,15 @@ def _check_numerics(run_dir: Path, stored: dict | None) -> None:
                            "(on a CPU that can run those kernels) or start a new --out")
 
 
+def _latest(manifest: dict[str, Any]) -> dict[str, Any]:
+    """The record a run's next iteration continues: its last ``resumed`` entry, else the manifest."""
+    return (manifest.get("resumed") or [manifest])[-1]
+
+
 def latest_numerics(manifest: dict[str, Any]) -> dict | None:
     """The numerics a run computes its next iteration under: its last ``resumed`` record's, else
     the ones it started with."""
-    return (manifest.get("resumed") or [manifest])[-1].get("numerics")
+    return _latest(manifest).get("numerics")
 
 
 NOT_CODE = ("paper_figures", "results", "docs", "*.md", ".gitignore")
@@ -186,7 +191,6 @@ class RunStore:
             if stored_object != task_object:
                 raise ResultsError(f"{self.dir} holds a run of the task {stored_object or cfg.env.name!r}, "
                                    f"not {task_object or cfg.env.name!r}; resume with the same task= or use another --out")
-            self._record_resume(manifest)
             return stored, self.state_path.exists()
         if self.dir.exists() and any(p for p in self.dir.iterdir()
                                      if not p.name.startswith(".") and p.name not in BOOKKEEPING_FILES):
@@ -205,16 +209,17 @@ class RunStore:
         atomic_write_bytes(config_path, json.dumps(manifest, indent=2, sort_keys=True).encode())
         return cfg, False
 
-    def _record_resume(self, manifest: dict[str, Any]) -> None:
-        """Where a run goes on on another machine or under a later pin, append to config.json's
-        ``resumed`` list from which outer iteration, with the machine, numerics and git revision
-        (the run's own record stays as it started). Its stored metrics then span both, so it
-        recomputes bit for bit only up to there; ``goalgan reproduce`` says so."""
-        last = (manifest.get("resumed") or [manifest])[-1]
+    def record_resume(self, from_iteration: int) -> None:
+        """Where a run goes on on another machine or under a later pin (from outer iteration
+        ``from_iteration``), append that to config.json's ``resumed`` list, with the machine,
+        numerics and git revision (the run's own record stays as it started). Its stored metrics
+        then span both, so it recomputes bit for bit only up to there; ``goalgan reproduce`` says so."""
+        manifest = self.read_manifest()
+        last = _latest(manifest)
         now = {"machine": machine(), "numerics": numerics.settings(), "git_revision": git_revision()}
         if last.get("machine") == now["machine"] and numerics.same(last.get("numerics"), now["numerics"]):
             return
-        now["from_outer_iteration"] = int(self.load_state()["iteration"]) + 1 if self.state_path.exists() else 0
+        now["from_outer_iteration"] = from_iteration
         manifest["resumed"] = [*manifest.get("resumed", []), now]
         atomic_write_bytes(self.dir / "config.json", json.dumps(manifest, indent=2, sort_keys=True).encode())
 

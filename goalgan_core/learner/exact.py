@@ -31,9 +31,6 @@ class RMSprop(torch.optim.RMSprop):
     The same update, state and state dict as ``torch.optim.RMSprop`` (a test holds it equal to
     torch's with torch's square root put back), so optimiser states load either way."""
 
-    def __init__(self, params, lr: float, alpha: float, eps: float) -> None:
-        super().__init__(params, lr=lr, alpha=alpha, eps=eps)
-
     @torch.no_grad()
     def step(self, closure=None):  # noqa: ARG002 - torch's signature; no closure is used
         for group in self.param_groups:
