@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures reproduce study bench ant-queue clean-venv
+.PHONY: venv test figures reproduce study bench ant-queue teacher-grid clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -38,6 +38,11 @@ reproduce: venv
 MINUTES ?= 120
 ant-queue: venv
 	$(VENV)/bin/goalgan ant-queue --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
+
+# the later teachers' comparison on the point-mass tasks (docs/results.md), seed-major, one run at a
+# time at one thread, until MINUTES have passed; run it again to continue
+teacher-grid: venv
+	$(VENV)/bin/goalgan teacher-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

@@ -18,6 +18,8 @@ dependencies:
       - pyarrow>=14
       - tqdm>=4.60
       - threadpoolctl>=3.1
+      - scikit-learn>=1.3
+      - rliable>=1.2
       - jupyterlab>=4
       - papermill>=2.5
       - ipykernel>=6

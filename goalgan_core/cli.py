@@ -99,15 +99,19 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--dim", type=int, default=None)
     conf.add_argument("--maze-file", default=None)
     conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    queue = sub.add_parser("ant-queue", help="advance the paper-budget Ant queue (every method of the paper's Ant "
-                           "figures, in a fixed order; docs/ant.md) until the stop condition")
-    queue.add_argument("--out", default="results", help="results tree (default: results)")
-    queue.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1: one core each)")
-    queue.add_argument("--threads", type=int, default=1, help="threads per run (default 1)")
-    queue.add_argument("--stop-after-minutes", type=float, default=None, metavar="M",
-                       help="start no outer iteration that would end more than M minutes from now")
-    queue.add_argument("--status", action="store_true", help="print where each queued run stands, run nothing")
-    queue.add_argument("--no-progress", action="store_true", help="no periodic status lines")
+    queues = {"ant-queue": "advance the paper-budget Ant queue (every method of the paper's Ant figures, in a fixed "
+                           "order; docs/ant.md) until the stop condition",
+              "teacher-grid": "advance the runs of the later teachers' comparison (every teacher, Goal GAN and "
+                              "uniform on the point-mass tasks, 5 seeds; docs/results.md) until the stop condition"}
+    for name, text in queues.items():
+        queue = sub.add_parser(name, help=text)
+        queue.add_argument("--out", default="results", help="results tree (default: results)")
+        queue.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1: one core each)")
+        queue.add_argument("--threads", type=int, default=1, help="threads per run (default 1)")
+        queue.add_argument("--stop-after-minutes", type=float, default=None, metavar="M",
+                           help="start no outer iteration that would end more than M minutes from now")
+        queue.add_argument("--status", action="store_true", help="print where each run stands, run nothing")
+        queue.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     rep = sub.add_parser("reproduce", help="recompute stored runs from their config and seed and compare the metrics")
     rep.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
     rep.add_argument("--shipped", metavar="RESULTS", default=None,
@@ -185,8 +189,8 @@ def _main(argv: Sequence[str] | None) -> int:
             return _figures(args)
         if args.command == "sweep":
             return _sweep(args)
-        if args.command == "ant-queue":
-            return _ant_queue(args)
+        if args.command in ("ant-queue", "teacher-grid"):
+            return _queue(args)
         if args.command == "show":
             return _show(args)
         if args.command == "reproduce":
@@ -277,10 +281,12 @@ def _sweep(args: argparse.Namespace) -> int:
     return 1 if report.failed else 0
 
 
-def _ant_queue(args: argparse.Namespace) -> int:
-    from goalgan_core.study import ant_queue
+def _queue(args: argparse.Namespace) -> int:
+    """``ant-queue`` and ``teacher-grid``: print where the runs stand, or advance them."""
+    from goalgan_core.study import ant_queue, teacher_grid
 
-    rows = ant_queue.status(args.out)
+    module = ant_queue if args.command == "ant-queue" else teacher_grid
+    rows = module.status(args.out)
     if args.status:
         import pandas as pd
 
@@ -290,8 +296,11 @@ def _ant_queue(args: argparse.Namespace) -> int:
         raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")
     _, deadline = _stop_condition(args)
     left = sum(r["done"] < r["total"] for r in rows)
-    print(f"ant-queue: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
-    reports = ant_queue.run_queue(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
+    print(f"{args.command}: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
+    if module is ant_queue:
+        reports = ant_queue.run_queue(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
+    else:
+        reports = [teacher_grid.run_grid(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)]
     failed = [f for r in reports for f in r.failed]
     for spec, error in failed:
         print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)

@@ -19,7 +19,8 @@ from goalgan_core.errors import ConfigError
 from goalgan_core.methods import METHOD_SPECS
 
 METHODS = tuple(spec.name for spec in METHOD_SPECS)
-"""Goal generators of the paper (``goalgan_core.methods``; ``goals.GENERATORS`` builds them)."""
+"""Goal generators of the paper and the teachers after it (``goalgan_core.methods``;
+``goals.GENERATORS`` builds them)."""
 PROFILES = ("supplement", "code")
 DEFAULT_PROFILE = "code"
 """The profile of every committed run, figure and report, so a command without ``--profile`` gives
@@ -61,6 +62,7 @@ def one_of(*names: str) -> Rule:
 
 
 WIDTHS = Rule(lambda v: len(v) >= 1 and all(h >= 1 for h in v), "must be one or more positive widths, e.g. 64,64")
+SIZES = Rule(lambda v: len(v) >= 1 and all(k >= 1 for k in v), "must be one or more positive mixture sizes, e.g. 2,3,4")
 
 
 def knob(default: Any, rule: Optional[Rule] = None) -> Any:
@@ -364,6 +366,65 @@ class SelfPlayConfig(Section):
 
 
 @dataclass(frozen=True)
+class TeacherConfig(Section):
+    """The curriculum teachers that came after Goal GAN (methods alp-gmm, covar-gmm, riac, mega;
+    docs/methods.md, "Beyond the paper"). Defaults: the reference implementations' (teachDeepRL's
+    alp_gmm.py, covar_gmm.py and riac.py; mrl's density curriculum), with one outer iteration's
+    goal list where they count single episodes."""
+
+    SECTION: ClassVar[str] = "teacher"
+
+    n_goals: Optional[int] = knob(None, at_least(1))
+    """Goals per outer iteration; None = Goal GAN's list length (goals.n_new_goals + goals.n_old_goals),
+    so each teacher trains on as many goals as the methods it is compared with."""
+    random_ratio: float = knob(0.2, within(0, 1))
+    """ALP-GMM, Covar-GMM: share of goals drawn uniformly over the goal box."""
+    alp_window: int = knob(1, at_least(1))
+    """ALP-GMM: the mixture is fitted on the (goal, ALP) pairs of the last this many outer
+    iterations, refitted every iteration (reference: the last 250 episodes, every 250; here one
+    outer iteration's list, 300 goals in the point-mass tasks). Uniform goals until then."""
+    alp_components: tuple[int, ...] = knob(tuple(range(2, 11)), SIZES)
+    """ALP-GMM: the mixture sizes tried at each fit; the lowest AIC wins."""
+    covar_window: int = knob(3, at_least(2))
+    """Covar-GMM: the mixture is fitted on the (goal, time, return) triples of the last this many
+    outer iterations, so that time varies within a fit (within one iteration every goal was
+    trained on at once). Uniform goals until then."""
+    covar_components: tuple[int, ...] = knob(tuple(range(5, 21)), SIZES)
+    """Covar-GMM: the mixture sizes tried at each fit (reference 5-20)."""
+    riac_max_region: int = knob(200, at_least(2))
+    """RIAC: a region holding more (goal, return) pairs than this is split; also its ALP window."""
+    riac_split_attempts: int = knob(50, at_least(1))
+    """RIAC: random (dimension, cut) candidates per split."""
+    riac_min_width: float = knob(1 / 15, within(0, 0.5))
+    """RIAC: a child region is at least this share of the goal box along every axis."""
+    riac_discard: float = knob(0.25, within(0, 1, "[)"))
+    """RIAC: share of a full region's oldest pairs dropped when no cut is valid."""
+    riac_p_modes: tuple[float, ...] = (0.7, 0.2, 0.1)
+    """RIAC: probabilities of a goal uniform in a region drawn by ALP, uniform over the box, and
+    the worst goal of a region drawn by ALP, mutated."""
+    riac_mutation: float = knob(0.1, at_least(0))
+    """RIAC: std of the mutation, in goal units."""
+    mega_bandwidth: float = knob(0.1, above(0))
+    """MEGA: Gaussian kernel bandwidth, on achieved goals standardised per axis."""
+    mega_fit_samples: int = knob(10000, at_least(2))
+    """MEGA: achieved goals (drawn from the buffer) the density is fitted on at each iteration."""
+    mega_candidates: int = knob(10, at_least(1))
+    """MEGA: achieved goals drawn per goal; the one of lowest density is chosen. mrl draws 500 for
+    the one goal of an episode; for a list of 300 goals that many would send the whole list to the
+    few least dense points (and cost 150 000 density evaluations an iteration), so 10: each goal
+    comes from about the least dense tenth of the buffer."""
+    mega_buffer: int = knob(100000, at_least(1))
+    """MEGA: achieved goals kept (first in, first out)."""
+    mega_per_iteration: int = knob(1000, at_least(1))
+    """MEGA: achieved goals added per outer iteration, drawn from the states the policy visited."""
+
+    def check(self) -> None:
+        _check(len(self.riac_p_modes) == 3 and all(p >= 0 for p in self.riac_p_modes)
+               and math.isclose(sum(self.riac_p_modes), 1.0, abs_tol=1e-6),
+               f"teacher.riac_p_modes={self.riac_p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
+
+
+@dataclass(frozen=True)
 class EvalConfig(Section):
     """Coverage evaluation (supplement B.2; authors' maze_evaluate.py)."""
 
@@ -415,6 +476,7 @@ class ExperimentConfig:
     oracle: OracleConfig = field(default_factory=OracleConfig)
     sagg: SaggRiacConfig = field(default_factory=SaggRiacConfig)
     selfplay: SelfPlayConfig = field(default_factory=SelfPlayConfig)
+    teacher: TeacherConfig = field(default_factory=TeacherConfig)
 
     def __post_init__(self) -> None:
         method = self.run.method

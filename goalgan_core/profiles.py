@@ -242,6 +242,7 @@ SCALE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
             "eval.cell_resolution": 2, "eval.n_goals": 20, "eval.n_rollouts": 2, "run.checkpoint_every": 2,
             "oracle.candidates": 40, "oracle.keep": 10, "oracle.max_rounds": 3,
             "sagg.n_goals": 60, "sagg.gmax": 20, "sagg.zeta": 20, "selfplay.n_goals": 40,
+            "teacher.riac_max_region": 20,
         },
         # 100-step episodes, tiny batches
         "ant": {
@@ -252,6 +253,7 @@ SCALE_TABLES: dict[str, dict[str, dict[str, Any]]] = {
             "eval.cell_resolution": 1, "eval.n_goals": 16, "eval.n_rollouts": 1, "run.checkpoint_every": 1,
             "oracle.candidates": 20, "oracle.keep": 5, "oracle.max_rounds": 2,
             "sagg.n_goals": 30, "sagg.gmax": 10, "sagg.zeta": 10, "selfplay.n_goals": 20,
+            "teacher.riac_max_region": 10,
         },
     },
 }

@@ -48,7 +48,8 @@ failed attempt, CPU and wall time); they may exist before the run does."""
 TIMING_COLUMNS = ("wall_time_s",)
 """Metrics columns that measure the machine, not the run: stored in timing.parquet."""
 
-PACKAGES = ("goalgan", "numpy", "torch", "gymnasium", "mujoco", "pandas", "pyarrow", "matplotlib", "seaborn")
+PACKAGES = ("goalgan", "numpy", "torch", "gymnasium", "mujoco", "pandas", "pyarrow", "matplotlib", "seaborn", "scikit-learn",
+            "scipy")
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:

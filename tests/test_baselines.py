@@ -261,7 +261,8 @@ def test_every_method_runs_on_the_n_dim_point_mass(method):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["sagg-riac", "self-play", "goal-gan-progress", "oracle"])
+@pytest.mark.parametrize("method", ["sagg-riac", "self-play", "goal-gan-progress", "oracle", "alp-gmm", "covar-gmm",
+                                    "riac", "mega"])
 def test_teachers_with_state_resume_to_the_same_result(method, tmp_path):
     cfg = build_config("point-nd", method, seed=1, scale="smoke", dim=2)
     full = run_experiment(cfg, tmp_path / "full").drop(columns=["wall_time_s"])

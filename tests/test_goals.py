@@ -106,15 +106,17 @@ PAPER_METHODS = {
     "gan-fit-all", "goal-gan-true-label", "goal-gan-progress",  # supp. Fig. 8's ablations
     "oracle-feasible",  # Fig. 6's oracle: uniform over the feasible set
 }
+LATER_TEACHERS = {"alp-gmm", "covar-gmm", "riac", "mega"}  # beyond the paper (Portelas et al. 2019, Pitis et al. 2020)
 
 
-def test_the_method_registry_holds_the_papers_methods_and_each_builds_a_generator():
+def test_the_method_registry_holds_the_papers_methods_and_the_later_teachers_and_each_builds_a_generator():
     from goalgan_core.config import METHODS
     from goalgan_core.goals import GENERATORS
+    from goalgan_core.methods import BEYOND_METHODS
     from goalgan_core.study.plotting import METHOD_ORDER
 
-    assert set(METHODS) == PAPER_METHODS
-    assert set(GENERATORS) == PAPER_METHODS  # the factories, kept apart from the specs
+    assert set(METHODS) - set(BEYOND_METHODS) == PAPER_METHODS and set(BEYOND_METHODS) == LATER_TEACHERS
+    assert set(GENERATORS) == PAPER_METHODS | LATER_TEACHERS  # the factories, kept apart from the specs
     assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order
 
 

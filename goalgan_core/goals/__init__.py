@@ -8,8 +8,11 @@ from goalgan_core.config import ExperimentConfig
 from goalgan_core.envs.base import GoalTask
 from goalgan_core.methods import method_spec
 from goalgan_core.goals.base import GoalGenerator, GoalOutcomes, TeacherContext
+from goalgan_core.goals.gmm_teachers import AlpGmmGoals, CovarGmmGoals
 from goalgan_core.goals.goal_gan import GoalGANGenerator
+from goalgan_core.goals.mega import MegaGoals
 from goalgan_core.goals.oracle import OracleGoals
+from goalgan_core.goals.riac import RiacGoals
 from goalgan_core.goals.sagg_riac import SaggRiacGoals
 from goalgan_core.goals.self_play import SelfPlayGoals
 from goalgan_core.goals.uniform import UniformGoals
@@ -31,6 +34,15 @@ def _uniform(feasible: bool) -> Callable[[ExperimentConfig, GoalTask], GoalGener
     return build
 
 
+def _teacher(cls: Callable[..., GoalGenerator]) -> Callable[[ExperimentConfig, GoalTask], GoalGenerator]:
+    """A later teacher, with as many goals per outer iteration as Goal GAN's list unless set."""
+    def build(cfg: ExperimentConfig, task: GoalTask) -> GoalGenerator:
+        n = cfg.teacher.n_goals or cfg.goals.n_new_goals + cfg.goals.n_old_goals
+        return cls(task.goal_low, task.goal_high, n, cfg.teacher)
+
+    return build
+
+
 GENERATORS: dict[str, Callable[[ExperimentConfig, GoalTask], GoalGenerator]] = {
     "goal-gan": _goal_gan("goid"),
     "goal-gan-true-label": _goal_gan("goid"),  # the GOID labels come from new rollouts (goals.label_source)
@@ -42,6 +54,10 @@ GENERATORS: dict[str, Callable[[ExperimentConfig, GoalTask], GoalGenerator]] = {
     "self-play": lambda cfg, task: SelfPlayGoals(cfg.selfplay, cfg.trpo),
     "oracle": lambda cfg, task: OracleGoals(cfg.oracle, cfg.goals.r_min, cfg.goals.r_max),
     "oracle-feasible": _uniform(True),
+    "alp-gmm": _teacher(AlpGmmGoals),
+    "covar-gmm": _teacher(CovarGmmGoals),
+    "riac": _teacher(RiacGoals),
+    "mega": _teacher(MegaGoals),
 }
 """What each method of ``goalgan_core.methods`` builds: ``build(cfg, task) -> GoalGenerator``."""
 
@@ -53,4 +69,4 @@ def make_generator(cfg: ExperimentConfig, task: GoalTask) -> GoalGenerator:
 
 
 __all__ = ["GoalGenerator", "GoalOutcomes", "TeacherContext", "GoalGANGenerator", "OracleGoals", "SaggRiacGoals",
-           "SelfPlayGoals", "UniformGoals", "make_generator"]
+           "SelfPlayGoals", "UniformGoals", "AlpGmmGoals", "CovarGmmGoals", "RiacGoals", "MegaGoals", "make_generator"]

@@ -1,0 +1,57 @@
+"""The runs of the beyond-the-paper comparison (``goalgan teacher-grid``, docs/results.md): every
+later teacher (``methods.BEYOND_METHODS``) and the two methods each is compared with, Goal GAN and
+uniform sampling, on the point-mass tasks of the paper, 5 seeds, at the scale and profile of the
+archive's runs of those tasks (``quick``, ``code``: the U-maze's 60 outer iterations, the paper's
+budget on the multi-path maze and the N-dim point mass), so that every teacher compares one to
+one with the committed runs of the paper's methods.
+
+The order is seed-major: every task and method of seed 0 first, then seed 1, and so on, so that a
+grid stopped part way still holds whole seeds to compare. Finished runs are skipped, an
+interrupted one resumes; each call advances the grid until its stop condition.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Optional
+
+from goalgan_core.methods import BEYOND_METHODS
+from goalgan_core.study import sweep
+from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.results_tree import run_path, stored_iterations
+
+SCALE, PROFILE = "quick", "code"
+
+TASKS: tuple[tuple[str, Optional[int]], ...] = (("point-maze", None), ("multi-path-maze", None),
+                                                *(("point-nd", d) for d in range(2, 7)))
+"""The tasks (and N-dim dimensions) of the comparison."""
+
+BASELINES = ("goal-gan", "uniform")
+"""What every teacher is compared with."""
+
+SEEDS = (0, 1, 2, 3, 4)
+
+
+def specs() -> list[RunSpec]:
+    """Every run of the comparison, seed-major."""
+    return [RunSpec(task, method, seed, dim) for seed in SEEDS for task, dim in TASKS
+            for method in (*BEYOND_METHODS, *BASELINES)]
+
+
+def status(results: str | Path) -> list[dict]:
+    """Each run of the grid with its iterations done and total, in grid order."""
+    rows = []
+    for spec in specs():
+        total = config_of(spec, SCALE, PROFILE).run.outer_iterations
+        path = run_path(results, SCALE, PROFILE, spec)
+        rows.append({"run": str(Path(path).relative_to(Path(results))), "done": max(0, stored_iterations(path)),
+                     "total": total})
+    return rows
+
+
+def run_grid(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+             log: Callable[[str], None] = print, progress: bool = True) -> sweep.SweepReport:
+    """Advance the grid (``sweep.run_sweep``, ``jobs`` runs at a time, ``threads`` each) until
+    ``deadline`` (a ``time.time()`` value): no outer iteration is started that would end after it."""
+    return sweep.run_sweep(specs(), SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
+                           progress=progress, deadline=deadline)

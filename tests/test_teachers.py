@@ -1,0 +1,126 @@
+"""The teachers after Goal GAN (ALP-GMM, Covar-GMM, RIAC, MEGA): hand-checked pieces, and on a
+synthetic goal space each must send its goals where its rule says."""
+
+import numpy as np
+import pytest
+
+from goalgan_core.cli import main
+from goalgan_core.config import TeacherConfig
+from goalgan_core.goals import AlpGmmGoals, CovarGmmGoals, MegaGoals, RiacGoals
+from goalgan_core.goals.base import GoalOutcomes
+from goalgan_core.goals.gmm_teachers import absolute_learning_progress, proportional_choice
+from goalgan_core.goals.mega import least_dense
+from goalgan_core.goals.riac import region_alp
+from goalgan_core.methods import BEYOND_METHODS
+
+LOW, HIGH = np.array([0.0, 0.0]), np.array([10.0, 10.0])
+
+
+def outcomes(goals: np.ndarray, returns: np.ndarray) -> GoalOutcomes:
+    n = len(goals)
+    return GoalOutcomes(goals, np.full(n, 4), returns, np.ones(n, bool), np.zeros(n, bool))
+
+
+def left_learns(goals: np.ndarray, iteration: int) -> np.ndarray:
+    """Returns of a policy that improves only on the left half (x < 5), by 0.2 an iteration;
+    the right half stays at 0.5."""
+    return np.where(goals[:, 0] < 5, min(1.0, 0.2 * iteration), 0.5)
+
+
+def drive(teacher, iterations: int, rng: np.random.Generator) -> np.ndarray:
+    for t in range(iterations):
+        goals = teacher.sample(rng)
+        teacher.update(outcomes(goals, left_learns(goals, t)), np.zeros((0, 2)), rng)
+    return teacher.sample(rng)
+
+
+# ---------------------------------------------------------------- pieces, by hand
+def test_absolute_learning_progress_is_the_return_change_from_the_nearest_earlier_goal():
+    past = np.array([[0.0, 0.0], [1, 0], [2, 0], [3, 0], [4, 0], [5, 0]])
+    past_r = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    new = np.array([[0.9, 0.2], [4.8, 3.0]])  # nearest: (1, 0) and (5, 0)
+    np.testing.assert_allclose(absolute_learning_progress(new, np.array([0.6, 0.0]), past, past_r), [0.5, 0.5])
+    # with 5 or fewer earlier goals the reference gives 0
+    assert absolute_learning_progress(new, np.array([0.6, 0.0]), past[:5], past_r[:5]).tolist() == [0, 0]
+
+
+def test_region_alp_compares_the_older_and_newer_half_of_the_window():
+    assert region_alp(np.array([0.0, 0.0, 1.0, 1.0]), 4) == 1.0
+    assert region_alp(np.array([1.0, 0.0, 0.0, 1.0, 1.0]), 4) == 1.0  # only the last 4 count
+    assert region_alp(np.array([0.0, 1.0]), 4) == 0.0  # 2 or fewer pairs: no progress yet
+
+
+def test_proportional_choice_follows_the_weights_and_is_uniform_when_they_are_zero():
+    rng = np.random.default_rng(0)
+    picks = proportional_choice(np.array([0.0, 3.0, 1.0]), 4000, rng)
+    assert not (picks == 0).any() and abs((picks == 1).mean() - 0.75) < 0.03
+    picks = proportional_choice(np.zeros(4), 4000, rng)
+    assert all(abs((picks == k).mean() - 0.25) < 0.03 for k in range(4))
+
+
+def test_least_dense_picks_the_isolated_candidate():
+    rng = np.random.default_rng(0)
+    crowd = rng.normal(0.0, 0.1, size=(2000, 2))
+    fitted_on = np.concatenate([crowd, [[3.0, 3.0]]])
+    candidates = np.array([[[0.0, 0.0], [3.0, 3.0], [0.05, 0.0]]])
+    np.testing.assert_array_equal(least_dense(candidates, fitted_on, 0.1), [[3.0, 3.0]])
+
+
+# ---------------------------------------------------------------- where each teacher sends its goals
+@pytest.mark.parametrize("cls", [AlpGmmGoals, CovarGmmGoals, RiacGoals])
+def test_progress_teachers_move_their_goals_to_the_only_region_that_changes(cls):
+    """Uniform sampling puts half of the goals on the left; a learning-progress teacher must put
+    most of them there (ALP-GMM and Covar-GMM: 80% from components, 20% uniform)."""
+    rng = np.random.default_rng(3)
+    teacher = cls(LOW, HIGH, 300, TeacherConfig())
+    goals = drive(teacher, 5, rng)
+    assert goals.shape == (300, 2) and (goals >= LOW).all() and (goals <= HIGH).all()
+    assert (goals[:, 0] < 5).mean() > 0.7
+
+
+def test_mega_sends_goals_to_the_sparse_part_of_what_was_achieved():
+    rng = np.random.default_rng(0)
+    teacher = MegaGoals(LOW, HIGH, 300, TeacherConfig(mega_per_iteration=5000))
+    crowd = rng.uniform(0, 1, size=(4500, 2))  # most achieved goals near the start, a few far out
+    frontier = rng.uniform(0, 10, size=(500, 2))
+    teacher.initialize(np.concatenate([crowd, frontier]), rng)
+    goals = teacher.sample(rng)
+    in_crowd = np.all(goals <= 1, axis=1).mean()
+    # a goal lands in the crowd only when all 10 of its candidates do: 0.9 ** 10 = 0.35 of the
+    # goals (an achieved goal drawn at random would be there 90% of the time); 3 sigma is 0.08
+    assert abs(in_crowd - 0.9 ** 10) < 0.09
+    assert np.isin(goals[:, 0], np.concatenate([crowd, frontier])[:, 0]).all()  # goals are achieved points
+
+
+def test_the_teachers_wait_for_a_window_before_leaving_uniform_sampling():
+    rng = np.random.default_rng(0)
+    covar = CovarGmmGoals(LOW, HIGH, 100, TeacherConfig(covar_window=3))
+    for t in range(2):
+        covar.update(outcomes(covar.sample(rng), np.full(100, 0.5)), np.zeros((0, 2)), rng)
+        assert covar.mixture is None
+    covar.update(outcomes(covar.sample(rng), np.full(100, 0.5)), np.zeros((0, 2)), rng)
+    assert covar.mixture is not None and len(covar.rows) == 300
+
+
+# ---------------------------------------------------------------- through the CLI
+@pytest.mark.slow
+@pytest.mark.parametrize("method", BEYOND_METHODS)
+def test_each_teacher_runs_through_the_cli(method, capsys, tmp_path):
+    out = tmp_path / method
+    assert main(["run", "--env", "point-maze", "--method", method, "--scale", "smoke", "--set",
+                 "run.outer_iterations=3", "--out", str(out), "--no-progress"]) == 0
+    assert f"{out}: 3 outer iterations" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------- the comparison's grid
+def test_the_teacher_grid_is_seed_major_and_compares_every_teacher_with_goal_gan_and_uniform(tmp_path):
+    from goalgan_core.study import teacher_grid
+
+    rows = teacher_grid.status(tmp_path)
+    tasks = ["point-maze", "multi-path-maze"] + [f"point-nd-{d}" for d in range(2, 7)]
+    methods = [*BEYOND_METHODS, "goal-gan", "uniform"]
+    assert [r["run"] for r in rows] == [f"quick/code/{t}/{m}/seed_{s}" for s in range(5) for t in tasks for m in methods]
+    totals = {r["run"].split("/")[2]: r["total"] for r in rows}
+    # the archive's budgets of these tasks: the U-maze's quick 60, the paper's 100 elsewhere
+    assert totals == {"point-maze": 60, "multi-path-maze": 100, **{f"point-nd-{d}": 100 for d in range(2, 7)}}
+    assert all(r["done"] == 0 for r in rows)
