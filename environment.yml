@@ -14,7 +14,7 @@ dependencies:
       - mujoco==4.0.1
       - matplotlib>=3.7
       - seaborn>=0.13
-      - pandas>=2.0
+      - pandas>=2.0,<3
       - pyarrow>=14
       - tqdm>=4.60
       - threadpoolctl>=3.1
