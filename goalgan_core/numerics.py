@@ -161,10 +161,12 @@ def mkl_branch() -> str:
 
 
 def _openblas_core() -> str:
+    """The kernel family of the loaded OpenBLAS builds (numpy's, and scipy's once scikit-learn or
+    rliable loaded it): one name when they agree, as they do under the pin."""
     from threadpoolctl import threadpool_info
 
     cores = [i.get("architecture", "?") for i in threadpool_info() if i.get("internal_api") == "openblas"]
-    return ", ".join(cores) or "n/a"
+    return ", ".join(dict.fromkeys(cores)) or "n/a"
 
 
 def _numpy_avx512() -> bool:

@@ -77,11 +77,15 @@ def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_
              if line.startswith("| point-maze")}
     assert "| 0.550 | range [0.500, 0.600] | 0: 0.500, 1: 0.600 |" in lines["goal-gan"]
     assert "| 0.500 | - (one seed) | 0: 0.500 |" in lines["uniform"]
-    # five seeds: the percentile bootstrap of the mean, by hand (same resampling as stats.bootstrap_ci)
+    # five seeds: the percentile bootstrap of the mean, by hand with 200 000 resamples; the report's
+    # 2000 resamples (rliable's) come within resampling noise of it
     values = 0.5 + 0.1 * np.arange(5)
-    means = values[np.random.default_rng(0).integers(5, size=(2000, 5))].mean(axis=1)
+    means = values[np.random.default_rng(0).integers(5, size=(200_000, 5))].mean(axis=1)
     lo, hi = np.quantile(means, [0.025, 0.975])
-    assert f"| 0.700 | [{lo:.3f}, {hi:.3f}] |" in lines["oracle"]
+    cell = lines["oracle"].split(" | ")
+    assert cell[3] == "0.700"
+    reported = [float(v) for v in cell[4].strip("[]").split(", ")]
+    np.testing.assert_allclose(reported, [lo, hi], atol=0.02)
 
 
 def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_tolerance_of_one():

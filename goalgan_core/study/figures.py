@@ -36,8 +36,14 @@ FIGURES: dict[str, str] = {
     "supp09_freeant_goals": "supplement Figs. 9-10: Free Ant goals and coverage maps",
     "supp12_multipath_curves": "supplement Fig. 12: multi-path maze learning curves",
     "supp13_sagg_riac": "supplement Figs. 13-14: SAGG-RIAC goals and regions",
+    "beyond01_teachers": "beyond the paper: the later teachers (ALP-GMM, Covar-GMM, RIAC, MEGA) vs Goal GAN and "
+                         "uniform on the point-mass tasks, rliable statistics",
 }
-"""Notebook name -> the paper figure it regenerates."""
+"""Notebook name -> the paper figure it regenerates (``beyond*``: a comparison the paper does not make)."""
+
+GRID_FIGURES = {"beyond01_teachers": "make teacher-grid"}
+"""Figures drawn from a grid too long for ``make figures`` to compute (the command that advances
+it): above the smoke scale they draw the grid's finished runs and name the others."""
 
 SCALES = ("smoke", "quick", "paper")
 DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2, 3, 4], "paper": [0, 1, 2, 3, 4]}
@@ -237,6 +243,9 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
                   "figure_dir": str(display_path(figure_dir)), "compute": compute,
                   **({"jobs": jobs} if compute else {}), **({"unfinished": True} if unfinished else {})}
     for name in names:
+        given = parameters
+        if name in GRID_FIGURES and scale != "smoke":
+            given = {**{k: v for k, v in parameters.items() if k != "jobs"}, "compute": False, "unfinished": True}
         source = notebook_dir / f"{name}.ipynb"
         if not source.exists():
             raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
@@ -245,7 +254,7 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         try:
             with _kernel_stderr(log):
                 papermill.execute_notebook(str(source), str(executed), cwd=str(notebook_dir),
-                                           parameters=_declared(source, parameters), kernel_name="python3",
+                                           parameters=_declared(source, given), kernel_name="python3",
                                            progress_bar=False)
             log(f"{name}: done in {time.perf_counter() - start:.0f} s")
         except Exception as err:  # report every failing notebook at the end
@@ -314,15 +323,17 @@ def _kernel_stderr(log):
 
 def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, merge: bool = False) -> None:
     """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
-    of every finished run at this scale, per profile), each rendered from its table, which is
+    of every finished run at this scale, per profile, then the code profile's rliable aggregates
+    across tasks: ``aggregate.aggregate_markdown``), each rendered from its table, which is
     kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
     are kept from the existing tables instead of becoming 'no runs'."""
+    from goalgan_core.study.aggregate import aggregate_markdown
     from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
     from goalgan_core.study.pointmass import SUMMARY_COLUMNS, SUMMARY_KEY, keep_other_rows, summary_markdown, summary_table
 
     report = reproduction_table(results_dir, scale)
-    summaries = [summary_table(metrics, profile) for profile in ("code", "supplement")
-                 if not (metrics := scan_runs(results_dir, scale, profile)).empty]
+    runs = {profile: scan_runs(results_dir, scale, profile) for profile in ("code", "supplement")}
+    summaries = [summary_table(metrics, profile) for profile, metrics in runs.items() if not metrics.empty]
     summary = (pd.concat(summaries, ignore_index=True) if summaries
                else pd.DataFrame(columns=SUMMARY_KEY + SUMMARY_COLUMNS))
     paths = {name: figure_dir / name for name in ("REPRODUCTION.md", "REPRODUCTION.csv", "SUMMARY.md", "SUMMARY.csv")}
@@ -333,7 +344,8 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     atomic_write_bytes(paths["REPRODUCTION.csv"], report.to_csv(index=False).encode())
     atomic_write_bytes(paths["REPRODUCTION.md"], reproduction_markdown(report, scale).encode())
     atomic_write_bytes(paths["SUMMARY.csv"], summary.to_csv(index=False).encode())
-    atomic_write_bytes(paths["SUMMARY.md"], summary_markdown(summary, scale).encode())
+    aggregates = "\n" + aggregate_markdown(runs["code"]) if not runs["code"].empty else ""
+    atomic_write_bytes(paths["SUMMARY.md"], (summary_markdown(summary, scale) + aggregates).encode())
     log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
 
 

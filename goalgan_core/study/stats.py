@@ -1,10 +1,14 @@
-"""Aggregates over seeds with seeded bootstrap confidence intervals (rliable-style, numpy only).
+"""Aggregates over seeds with seeded bootstrap confidence intervals (rliable's).
 
 Inputs are (runs x points) matrices: one row per seed, one column per outer iteration (or per
-dimension N). Intervals resample runs with replacement; ``random_state`` makes them reproducible.
+dimension N). Intervals come from rliable's stratified percentile bootstrap (the columns are the
+strata: each column's runs resampled with replacement); ``random_state`` makes them reproducible.
+Aggregates across tasks are in ``aggregate``.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -13,19 +17,21 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
                  random_state: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Point estimate and (lower, upper) percentile-bootstrap interval per column.
 
-    ``scores`` is (runs x points); rows are resampled. With one run the interval collapses to
-    the point estimate.
+    ``scores`` is (runs x points); each column's runs are resampled. With one run the interval
+    collapses to the point estimate.
     """
     scores = np.atleast_2d(np.asarray(scores, dtype=np.float64))
     point = statistic(scores, axis=0)
-    n = scores.shape[0]
-    if n < 2:
+    if scores.shape[0] < 2:
         return point, point.copy(), point.copy()
-    rng = np.random.default_rng(random_state)
-    idx = rng.integers(n, size=(reps, n))
-    boots = np.stack([statistic(scores[i], axis=0) for i in idx])
-    alpha = (1 - ci) / 2
-    return point, np.quantile(boots, alpha, axis=0), np.quantile(boots, 1 - alpha, axis=0)
+    from rliable import library
+
+    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+        warnings.simplefilter("ignore", FutureWarning)
+        _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0), reps=reps,
+                                                      confidence_interval_size=ci,
+                                                      random_state=np.random.RandomState(random_state))
+    return point, intervals["scores"][0], intervals["scores"][1]
 
 
 MIN_SEEDS_FOR_CI = 5

@@ -13,7 +13,7 @@ interrupted one resumes; each call advances the grid until its stop condition.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from goalgan_core.methods import BEYOND_METHODS
 from goalgan_core.study import sweep
@@ -31,10 +31,16 @@ BASELINES = ("goal-gan", "uniform")
 
 SEEDS = (0, 1, 2, 3, 4)
 
+SMOKE_TASKS: tuple[tuple[str, Optional[int]], ...] = (("point-nd", 2), ("point-nd", 3))
+"""The tasks of the smoke-scale grid (the notebook's check that every step runs): two, so that
+there is something to aggregate across."""
 
-def specs() -> list[RunSpec]:
-    """Every run of the comparison, seed-major."""
-    return [RunSpec(task, method, seed, dim) for seed in SEEDS for task, dim in TASKS
+
+def specs(scale: str = SCALE, seeds: Optional[Sequence[int]] = None) -> list[RunSpec]:
+    """Every run of the comparison, seed-major; at ``smoke`` two N-dim tasks and seed 0."""
+    tasks = SMOKE_TASKS if scale == "smoke" else TASKS
+    seeds = tuple(seeds) if seeds is not None else ((0,) if scale == "smoke" else SEEDS)
+    return [RunSpec(task, method, seed, dim) for seed in seeds for task, dim in tasks
             for method in (*BEYOND_METHODS, *BASELINES)]
 
 

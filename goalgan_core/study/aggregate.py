@@ -1,0 +1,164 @@
+"""Aggregates across tasks and seeds with rliable (Agarwal, Schwarzer, Castro, Courville &
+Bellemare, NeurIPS 2021, "Deep RL at the edge of the statistical precipice").
+
+A method's scores are a (runs x tasks) matrix of final coverage, one column per task. rliable
+gives the interquartile mean (IQM: the mean of the middle 50% of all runs of all tasks), the mean,
+the median and the optimality gap, with stratified bootstrap intervals (runs resampled within
+each task); performance profiles (the share of runs above each coverage); the probability that
+one method improves on another (P(X > Y) per task, averaged over tasks); and sample-efficiency
+curves (IQM coverage at fractions of each task's budget).
+
+Runs are exchangeable across seeds, so a task's column holds its first ``n`` finished runs, with
+``n`` the fewest finished runs of any (task, method) pair in the comparison (``score_matrices``).
+Below ``stats.MIN_SEEDS_FOR_CI`` runs per task, callers show the point estimates and each run,
+not an interval (the issue of two seeds: a percentile interval over them is their range).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+REPS = 2000
+"""Bootstrap resamples (rliable's default is 50 000; 2000 keeps a notebook's cell in seconds and
+the intervals' ends stable to about 0.005 on coverage)."""
+
+SEED = 0
+"""The bootstrap's random state, so that every interval is reproducible."""
+
+AGGREGATES = ("IQM", "mean", "median", "optimality gap")
+
+
+def final_scores(metrics: pd.DataFrame) -> pd.DataFrame:
+    """One row per finished run: task, method, seed and its coverage at its last outer iteration."""
+    done = metrics[metrics["finished"]] if "finished" in metrics else metrics
+    last = done.sort_values("outer_iteration").groupby(["task", "method", "seed"], as_index=False).last()
+    return last[["task", "method", "seed", "coverage"]].reset_index(drop=True)
+
+
+def score_matrices(finals: pd.DataFrame, methods: Sequence[str], tasks: Sequence[str] | None = None
+                   ) -> tuple[dict[str, np.ndarray], list[str], int]:
+    """{method: (n x tasks) final coverage}, the tasks used and n. ``tasks`` None: every task on
+    which every method has a finished run. Each column takes the task's runs in seed order."""
+    if tasks is None:
+        tasks = [t for t in sorted(finals["task"].unique())
+                 if all(((finals["task"] == t) & (finals["method"] == m)).any() for m in methods)]
+    tasks = list(tasks)
+    cells = {(t, m): finals[(finals["task"] == t) & (finals["method"] == m)].sort_values("seed")["coverage"].to_numpy()
+             for t in tasks for m in methods}
+    n = min((len(v) for v in cells.values()), default=0)
+    return ({m: np.column_stack([cells[(t, m)][:n] for t in tasks]) if tasks else np.zeros((0, 0)) for m in methods},
+            tasks, n)
+
+
+def _aggregates(scores: np.ndarray) -> np.ndarray:
+    from rliable import metrics
+
+    return np.array([metrics.aggregate_iqm(scores), metrics.aggregate_mean(scores),
+                     metrics.aggregate_median(scores), metrics.aggregate_optimality_gap(scores, 1.0)])
+
+
+def _intervals(score_dict: dict, func) -> tuple[dict, dict]:
+    from rliable import library
+
+    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+        warnings.simplefilter("ignore", FutureWarning)
+        return library.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(SEED))
+
+
+def aggregate_table(matrices: dict[str, np.ndarray]) -> pd.DataFrame:
+    """Per method: IQM, mean, median and optimality gap of final coverage across the tasks, each
+    with its 95% stratified bootstrap interval (``*_lo``, ``*_hi``)."""
+    points, intervals = _intervals(matrices, _aggregates)
+    rows = []
+    for method in matrices:
+        row = {"method": method}
+        for i, name in enumerate(AGGREGATES):
+            row[name], row[f"{name}_lo"], row[f"{name}_hi"] = points[method][i], intervals[method][0, i], intervals[method][1, i]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def improvement_table(matrices: dict[str, np.ndarray], pairs: Sequence[tuple[str, str]]) -> pd.DataFrame:
+    """P(X > Y) for each pair (X, Y): the probability that a run of X on a task has higher final
+    coverage than one of Y (ties count half), averaged over the tasks, with its interval."""
+    from rliable import metrics
+
+    data = {f"{x},{y}": (matrices[x], matrices[y]) for x, y in pairs}
+    points, intervals = _intervals(data, metrics.probability_of_improvement)
+    return pd.DataFrame([{"X": x, "Y": y, "P(X > Y)": float(np.squeeze(points[f"{x},{y}"])),
+                          "lo": float(intervals[f"{x},{y}"][0].squeeze()), "hi": float(intervals[f"{x},{y}"][1].squeeze())}
+                         for x, y in pairs])
+
+
+def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray) -> tuple[dict, dict]:
+    """rliable's run-score distributions: per method, the share of runs (all tasks) whose final
+    coverage exceeds each threshold, and its interval."""
+    from rliable import library
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return library.create_performance_profile(matrices, thresholds, reps=REPS)
+
+
+def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence[str], n: int,
+                  fractions: np.ndarray) -> tuple[dict, dict]:
+    """Sample-efficiency curves: per method, the IQM across tasks and runs of the coverage at each
+    fraction of every task's budget (outer iterations round(f * budget)), and the intervals."""
+    from scipy.stats import trim_mean
+
+    curves = {}
+    for method in methods:
+        per_task = []
+        for task in tasks:
+            rows = metrics[(metrics["task"] == task) & (metrics["method"] == method) & metrics["finished"]]
+            budget = int(rows["outer_iteration"].max())
+            wanted = np.round(fractions * budget).astype(int)
+            seeds = sorted(rows["seed"].unique())[:n]
+            per_task.append(np.stack([rows[rows["seed"] == s].set_index("outer_iteration")["coverage"]
+                                      .reindex(wanted).to_numpy() for s in seeds]))
+        curves[method] = np.stack(per_task, axis=1)  # runs x tasks x points
+    # rliable's aggregate_iqm (scipy's 25% trimmed mean of all runs of all tasks), for every point at once
+    return _intervals(curves, lambda s: trim_mean(s.reshape(-1, s.shape[-1]), 0.25, axis=0))
+
+
+TASK_GROUPS: dict[str, tuple[str, ...]] = {
+    "N-dim point mass, N = 2-6": tuple(f"point-nd-{d}" for d in range(2, 7)),
+    "point-mass tasks (U-maze, multi-path maze, N-dim N = 2-6)": ("point-maze", "multi-path-maze",
+                                                                  *(f"point-nd-{d}" for d in range(2, 7))),
+}
+"""The groups of tasks SUMMARY.md aggregates across: every method with a finished run on every task
+of a group is aggregated over it."""
+
+
+def aggregate_markdown(metrics: pd.DataFrame) -> str:
+    """SUMMARY.md's section of rliable aggregates: per task group, the methods finished on all of
+    its tasks, with IQM, mean, median and optimality gap of final coverage (intervals from
+    ``stats.MIN_SEEDS_FOR_CI`` runs per task on)."""
+    from goalgan_core.study.plotting import METHOD_ORDER
+    from goalgan_core.study.stats import MIN_SEEDS_FOR_CI
+
+    finals = final_scores(metrics)
+    lines = ["# Aggregates across tasks (rliable)", "",
+             "Final coverage of every finished run, aggregated across the tasks of a group with rliable: the "
+             "interquartile mean (IQM), mean, median and optimality gap (1 - coverage, averaged), each task's "
+             f"first n runs in seed order (n: the fewest of any method on any task of the group); from "
+             f"{MIN_SEEDS_FOR_CI} runs per task on, 95% stratified bootstrap intervals ({REPS} resamples, "
+             f"random_state={SEED}).", ""]
+    for group, tasks in TASK_GROUPS.items():
+        methods = [m for m in METHOD_ORDER if all(((finals["task"] == t) & (finals["method"] == m)).any() for t in tasks)]
+        if not methods:
+            continue
+        matrices, _, n = score_matrices(finals, methods, tasks)
+        table = aggregate_table(matrices)
+        lines += [f"## {group} ({n} run(s) per task)", "", "| method | " + " | ".join(AGGREGATES) + " |",
+                  "| --- |" + " --- |" * len(AGGREGATES)]
+        for _, row in table.iterrows():
+            cells = [f"{row[a]:.3f} [{row[a + '_lo']:.3f}, {row[a + '_hi']:.3f}]" if n >= MIN_SEEDS_FOR_CI
+                     else f"{row[a]:.3f}" for a in AGGREGATES]
+            lines.append(f"| {row['method']} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
