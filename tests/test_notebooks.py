@@ -8,7 +8,7 @@ import nbformat
 import pytest
 
 from goalgan_core.cli import main
-from goalgan_core.study.figures import FIGURES, repo_root
+from goalgan_core.study.figures import FIGURES, notebook_parameters, repo_root
 
 NOTEBOOKS = repo_root() / "notebooks"
 EXTRA_FIGURES = {"fig05_multipath_goals": ["supp11_multipath_gan_samples"]}
@@ -226,7 +226,8 @@ def test_the_committed_executed_notebooks_are_what_their_command_writes(folder):
     for path in executed:
         source = repo_root() / "notebooks" / path.name
         declared = papermill.inspect_notebook(str(source))
-        expected = {k: v for k, v in COMMITTED[folder].items() if k in declared}
+        given = notebook_parameters(path.stem, COMMITTED[folder]["scale"], COMMITTED[folder])
+        expected = {k: v for k, v in given.items() if k in declared}
         ran = nbformat.read(path, as_version=4)
         assert ran.metadata["papermill"]["parameters"] == expected, path.name
         code = [c.source for c in ran.cells if c.cell_type == "code" and "injected-parameters" not in c.metadata.get("tags", [])]

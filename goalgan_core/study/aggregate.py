@@ -39,13 +39,17 @@ def final_scores(metrics: pd.DataFrame) -> pd.DataFrame:
     return last[["task", "method", "seed", "coverage"]].reset_index(drop=True)
 
 
+def finished_on(finals: pd.DataFrame, method: str, tasks: Sequence[str]) -> bool:
+    """Whether ``method`` has a finished run on every one of ``tasks``."""
+    return all(((finals["task"] == t) & (finals["method"] == method)).any() for t in tasks)
+
+
 def score_matrices(finals: pd.DataFrame, methods: Sequence[str], tasks: Sequence[str] | None = None
                    ) -> tuple[dict[str, np.ndarray], list[str], int]:
     """{method: (n x tasks) final coverage}, the tasks used and n. ``tasks`` None: every task on
     which every method has a finished run. Each column takes the task's runs in seed order."""
     if tasks is None:
-        tasks = [t for t in sorted(finals["task"].unique())
-                 if all(((finals["task"] == t) & (finals["method"] == m)).any() for m in methods)]
+        tasks = [t for t in sorted(finals["task"].unique()) if all(finished_on(finals, m, [t]) for m in methods)]
     tasks = list(tasks)
     cells = {(t, m): finals[(finals["task"] == t) & (finals["method"] == m)].sort_values("seed")["coverage"].to_numpy()
              for t in tasks for m in methods}
@@ -149,7 +153,7 @@ def aggregate_markdown(metrics: pd.DataFrame) -> str:
              f"{MIN_SEEDS_FOR_CI} runs per task on, 95% stratified bootstrap intervals ({REPS} resamples, "
              f"random_state={SEED}).", ""]
     for group, tasks in TASK_GROUPS.items():
-        methods = [m for m in METHOD_ORDER if all(((finals["task"] == t) & (finals["method"] == m)).any() for t in tasks)]
+        methods = [m for m in METHOD_ORDER if finished_on(finals, m, tasks)]
         if not methods:
             continue
         matrices, _, n = score_matrices(finals, methods, tasks)

@@ -41,9 +41,9 @@ FIGURES: dict[str, str] = {
 }
 """Notebook name -> the paper figure it regenerates (``beyond*``: a comparison the paper does not make)."""
 
-GRID_FIGURES = {"beyond01_teachers": "make teacher-grid"}
-"""Figures drawn from a grid too long for ``make figures`` to compute (the command that advances
-it): above the smoke scale they draw the grid's finished runs and name the others."""
+GRID_FIGURES = ("beyond01_teachers",)
+"""Figures drawn from a grid too long for ``make figures`` to compute (``make teacher-grid``
+advances it): above the smoke scale they draw the grid's finished runs and name the others."""
 
 SCALES = ("smoke", "quick", "paper")
 DEFAULT_SEEDS = {"smoke": [0], "quick": [0, 1, 2, 3, 4], "paper": [0, 1, 2, 3, 4]}
@@ -243,9 +243,7 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
                   "figure_dir": str(display_path(figure_dir)), "compute": compute,
                   **({"jobs": jobs} if compute else {}), **({"unfinished": True} if unfinished else {})}
     for name in names:
-        given = parameters
-        if name in GRID_FIGURES and scale != "smoke":
-            given = {**{k: v for k, v in parameters.items() if k != "jobs"}, "compute": False, "unfinished": True}
+        given = notebook_parameters(name, scale, parameters)
         source = notebook_dir / f"{name}.ipynb"
         if not source.exists():
             raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
@@ -264,6 +262,14 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
             settle_executed(executed)
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+def notebook_parameters(name: str, scale: str, parameters: dict) -> dict:
+    """What ``run_figures`` passes a notebook: ``parameters``, except that a grid figure above the
+    smoke scale computes nothing and draws the finished runs (``GRID_FIGURES``)."""
+    if name in GRID_FIGURES and scale != "smoke":
+        return {**{k: v for k, v in parameters.items() if k != "jobs"}, "compute": False, "unfinished": True}
+    return parameters
 
 
 def settle_executed(path: Path) -> None:
