@@ -297,10 +297,7 @@ def _queue(args: argparse.Namespace) -> int:
     _, deadline = _stop_condition(args)
     left = sum(r["done"] < r["total"] for r in rows)
     print(f"{args.command}: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
-    if module is ant_queue:
-        reports = ant_queue.run_queue(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
-    else:
-        reports = [teacher_grid.run_grid(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)]
+    reports = module.advance(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
     failed = [f for r in reports for f in r.failed]
     for spec, error in failed:
         print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)

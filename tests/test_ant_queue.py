@@ -25,7 +25,7 @@ def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_pape
 
 @pytest.mark.slow
 def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
-    reports = ant_queue.run_queue(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
+    reports = ant_queue.advance(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
     assert all(not r.done for r in reports) and not any(tmp_path.rglob("config.json"))
     assert main(["ant-queue", "--out", str(tmp_path), "--status"]) == 0
     assert "ant-maze/sagg-riac/seed_0" in capsys.readouterr().out

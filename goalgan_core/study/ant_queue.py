@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, config_of
-from goalgan_core.study.results_tree import run_path, stored_iterations
+from goalgan_core.study.grid import RunSpec, standing
+from goalgan_core.study.status import run_name
 
 SCALE, PROFILE = "paper", "code"
 
@@ -63,18 +63,12 @@ QUEUE: tuple[Step, ...] = (
 
 def status(results: str | Path) -> list[dict]:
     """Each queued run with its step, iterations done and total, in queue order."""
-    rows = []
-    for step in QUEUE:
-        for spec in step.specs:
-            total = config_of(spec, SCALE, PROFILE, step.overrides).run.outer_iterations
-            done = max(0, stored_iterations(run_path(results, SCALE, PROFILE, spec)))
-            rows.append({"step": step.name, "run": f"{spec.task}/{spec.method}/seed_{spec.seed}",
-                         "done": done, "total": total})
-    return rows
+    return [{"step": step.name, "run": run_name(spec), **standing(results, spec, SCALE, PROFILE, step.overrides)}
+            for step in QUEUE for spec in step.specs]
 
 
-def run_queue(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
-              log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
+def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+            log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
     """Advance the queue: each step's unfinished runs through ``sweep.run_sweep`` (``jobs`` at a
     time, ``threads`` each), in order, until ``deadline`` (a ``time.time()`` value): no outer
     iteration is started that would end after it. Returns the steps' reports."""

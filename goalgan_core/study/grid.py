@@ -69,3 +69,12 @@ def config_of(spec: RunSpec, scale: str, profile: str, overrides: Optional[dict[
     from goalgan_core.profiles import build_config
 
     return build_config(spec.env, spec.method, spec.seed, scale, profile, dim=spec.dim, overrides=overrides)
+
+
+def standing(results, spec: RunSpec, scale: str, profile: str, overrides: Optional[dict[str, str]] = None) -> dict:
+    """Where one run of a grid stands: ``done``, its last stored outer iteration (0 before any),
+    and ``total``, the outer iterations its config runs to."""
+    from goalgan_core.study.results_tree import run_path, stored_iterations
+
+    return {"done": max(0, stored_iterations(run_path(results, scale, profile, spec))),
+            "total": config_of(spec, scale, profile, overrides).run.outer_iterations}

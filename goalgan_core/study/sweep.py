@@ -62,7 +62,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     pool = LocalExecutor(jobs, threads) if executor == "local" else RayExecutor(jobs, ray_address, threads)
     stop = (until_iteration, deadline)
     report = SweepReport()
-    queue = list(specs)
+    queue = []
+    for spec in specs:  # runs finished already count as done from the first status line on
+        (report.skipped if _finished(run_path(root, scale, profile, spec), totals[spec]) else queue).append(spec)
     running: dict = {}
     busy: list[tuple[float, RunSpec]] = []
     last_line = 0.0

@@ -17,8 +17,8 @@ from typing import Callable, Optional, Sequence
 
 from goalgan_core.methods import BEYOND_METHODS
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, config_of
-from goalgan_core.study.results_tree import run_path, stored_iterations
+from goalgan_core.study.grid import RunSpec, standing
+from goalgan_core.study.results_tree import run_path
 
 SCALE, PROFILE = "quick", "code"
 
@@ -46,18 +46,14 @@ def specs(scale: str = SCALE, seeds: Optional[Sequence[int]] = None) -> list[Run
 
 def status(results: str | Path) -> list[dict]:
     """Each run of the grid with its iterations done and total, in grid order."""
-    rows = []
-    for spec in specs():
-        total = config_of(spec, SCALE, PROFILE).run.outer_iterations
-        path = run_path(results, SCALE, PROFILE, spec)
-        rows.append({"run": str(Path(path).relative_to(Path(results))), "done": max(0, stored_iterations(path)),
-                     "total": total})
-    return rows
+    return [{"run": str(run_path(results, SCALE, PROFILE, spec).relative_to(Path(results))),
+             **standing(results, spec, SCALE, PROFILE)} for spec in specs()]
 
 
-def run_grid(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
-             log: Callable[[str], None] = print, progress: bool = True) -> sweep.SweepReport:
+def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+            log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
     """Advance the grid (``sweep.run_sweep``, ``jobs`` runs at a time, ``threads`` each) until
-    ``deadline`` (a ``time.time()`` value): no outer iteration is started that would end after it."""
-    return sweep.run_sweep(specs(), SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
-                           progress=progress, deadline=deadline)
+    ``deadline`` (a ``time.time()`` value): no outer iteration is started that would end after it.
+    Returns the sweep's report, as a list like ``ant_queue.advance``'s."""
+    return [sweep.run_sweep(specs(), SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
+                            progress=progress, deadline=deadline)]
