@@ -124,3 +124,16 @@ def test_the_teacher_grid_is_seed_major_and_compares_every_teacher_with_goal_gan
     # the archive's budgets of these tasks: the U-maze's quick 60, the paper's 100 elsewhere
     assert totals == {"point-maze": 60, "multi-path-maze": 100, **{f"point-nd-{d}": 100 for d in range(2, 7)}}
     assert all(r["done"] == 0 for r in rows)
+
+
+def test_the_teacher_grid_command_prints_its_standing_and_past_its_deadline_starts_nothing(tmp_path, capsys):
+    import time
+
+    from goalgan_core.study import teacher_grid
+
+    reports = teacher_grid.advance(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
+    assert len(reports) == 1 and not reports[0].done and len(reports[0].stopped) == len(teacher_grid.specs())
+    assert not any(tmp_path.rglob("config.json"))
+    assert main(["teacher-grid", "--out", str(tmp_path), "--status"]) == 0
+    assert "quick/code/point-maze/alp-gmm/seed_0" in capsys.readouterr().out
+    assert main(["teacher-grid", "--out", str(tmp_path), "--jobs", "0"]) == 2
