@@ -6,7 +6,7 @@ gives the interquartile mean (IQM: the mean of the middle 50% of all runs of all
 the median and the optimality gap, with stratified bootstrap intervals (runs resampled within
 each task); performance profiles (the share of runs above each coverage); the probability that
 one method improves on another (P(X > Y) per task, averaged over tasks); and sample-efficiency
-curves (IQM coverage at fractions of each task's budget).
+curves (IQM coverage at fractions of each task's budget of outer iterations or of env steps).
 
 Runs are exchangeable across seeds, so a task's column holds its first ``n`` finished runs, with
 ``n`` the fewest finished runs of any (task, method) pair in the comparison (``score_matrices``).
@@ -22,12 +22,14 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
+from goalgan_core.study.stats import global_seed
+
 REPS = 2000
 """Bootstrap resamples (rliable's default is 50 000; 2000 keeps a notebook's cell in seconds and
 the intervals' ends stable to about 0.005 on coverage)."""
 
 SEED = 0
-"""The bootstrap's random state, so that every interval is reproducible."""
+"""The bootstrap's seed (``stats.global_seed``), so that every interval is reproducible."""
 
 AGGREGATES = ("IQM", "mean", "median", "optimality gap")
 
@@ -68,7 +70,7 @@ def _aggregates(scores: np.ndarray) -> np.ndarray:
 def _intervals(score_dict: dict, func) -> tuple[dict, dict]:
     from rliable import library
 
-    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+    with warnings.catch_warnings(), global_seed(SEED):  # arch's notice that RandomState will give way to Generator
         warnings.simplefilter("ignore", FutureWarning)
         return library.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(SEED))
 
@@ -103,27 +105,46 @@ def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray
     coverage exceeds each threshold, and its interval."""
     from rliable import library
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), global_seed(SEED):
         warnings.simplefilter("ignore", FutureWarning)
         return library.create_performance_profile(matrices, thresholds, reps=REPS)
 
 
+CURVE_AXES = ("outer_iteration", "env_steps")
+"""What a sample-efficiency curve's budget counts: outer iterations, or training env steps."""
+
+
 def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence[str], n: int,
-                  fractions: np.ndarray) -> tuple[dict, dict]:
+                  fractions: np.ndarray, x: str = "outer_iteration") -> tuple[dict, dict]:
     """Sample-efficiency curves: per method, the IQM across tasks and runs of the coverage at each
-    fraction of every task's budget (outer iterations round(f * budget)), and the intervals."""
+    fraction of every task's budget, and the intervals.
+
+    ``x`` = ``outer_iteration``: a task's budget is its outer iterations, and a run's coverage is
+    read at outer iteration round(f * budget). ``x`` = ``env_steps``: a task's budget is the fewest
+    training env steps that any run of the comparison took on it (methods spend different steps on
+    the same iterations, and a point beyond a run's last step would have no value), and a run's
+    coverage at f * budget is that of its last outer iteration whose env steps do not exceed it
+    (its first iteration's where none does)."""
     from scipy.stats import trim_mean
 
+    if x not in CURVE_AXES:
+        raise ValueError(f"x={x!r}: choose one of {', '.join(CURVE_AXES)}")
+    used = {}
+    for task in tasks:
+        for method in methods:
+            rows = metrics[(metrics["task"] == task) & (metrics["method"] == method) & metrics["finished"]]
+            for seed in sorted(rows["seed"].unique())[:n]:
+                used[(task, method, seed)] = rows[rows["seed"] == seed].sort_values("outer_iteration")
     curves = {}
     for method in methods:
         per_task = []
         for task in tasks:
-            rows = metrics[(metrics["task"] == task) & (metrics["method"] == method) & metrics["finished"]]
-            budget = int(rows["outer_iteration"].max())
-            wanted = np.round(fractions * budget).astype(int)
-            seeds = sorted(rows["seed"].unique())[:n]
-            per_task.append(np.stack([rows[rows["seed"] == s].set_index("outer_iteration")["coverage"]
-                                      .reindex(wanted).to_numpy() for s in seeds]))
+            runs = {k: r for k, r in used.items() if k[0] == task}
+            budget = min(float(r[x].iloc[-1]) for r in runs.values())
+            wanted = np.round(fractions * budget) if x == "outer_iteration" else fractions * budget
+            per_task.append(np.stack([
+                r["coverage"].to_numpy()[np.maximum(np.searchsorted(r[x].to_numpy(), wanted, side="right") - 1, 0)]
+                for k, r in runs.items() if k[1] == method]))
         curves[method] = np.stack(per_task, axis=1)  # runs x tasks x points
     # rliable's aggregate_iqm (scipy's 25% trimmed mean of all runs of all tasks), for every point at once
     return _intervals(curves, lambda s: trim_mean(s.reshape(-1, s.shape[-1]), 0.25, axis=0))

@@ -4,13 +4,32 @@ Inputs are (runs x points) matrices: one row per seed, one column per outer iter
 dimension N). Intervals come from rliable's stratified percentile bootstrap (the columns are the
 strata: each column's runs resampled with replacement); ``random_state`` makes them reproducible.
 Aggregates across tasks are in ``aggregate``.
+
+rliable's stratified bootstrap draws its resamples from numpy's global random generator
+(``StratifiedBootstrap.update_indices`` calls ``np.random.choice``; the ``random_state`` it takes
+seeds only arch's own generator, which that method does not use). So every bootstrap here runs
+under ``global_seed``, which seeds the global generator for the call and puts its state back
+after it: an interval does not depend on what the process computed before.
 """
 
 from __future__ import annotations
 
+import contextlib
 import warnings
+from typing import Iterator
 
 import numpy as np
+
+
+@contextlib.contextmanager
+def global_seed(seed: int) -> Iterator[None]:
+    """numpy's global random generator seeded with ``seed`` inside the block, restored after it."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
 
 
 def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: float = 0.95,
@@ -26,7 +45,7 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
         return point, point.copy(), point.copy()
     from rliable import library
 
-    with warnings.catch_warnings():  # arch's notice that RandomState will give way to Generator
+    with warnings.catch_warnings(), global_seed(random_state):  # arch's notice that RandomState will give way to Generator
         warnings.simplefilter("ignore", FutureWarning)
         _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0), reps=reps,
                                                       confidence_interval_size=ci,

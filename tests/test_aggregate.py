@@ -1,0 +1,70 @@
+"""The rliable aggregates (study/aggregate.py) on hand-computed cases."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from goalgan_core.study import aggregate
+
+
+def _run(task, method, seed, env_steps, coverage, finished=True):
+    return pd.DataFrame({"task": task, "method": method, "seed": seed, "outer_iteration": range(len(coverage)),
+                         "env_steps": env_steps, "coverage": coverage, "finished": finished})
+
+
+def test_the_aggregates_of_eight_evenly_spread_runs():
+    # final coverage 0.0, 0.1, ..., 0.7 on one task: the IQM drops the two lowest and the two highest
+    scores = {"m": np.arange(8).reshape(8, 1) / 10}
+    row = aggregate.aggregate_table(scores).iloc[0]
+    assert row["IQM"] == pytest.approx(np.mean([0.2, 0.3, 0.4, 0.5]))
+    assert row["mean"] == pytest.approx(0.35) and row["median"] == pytest.approx(0.35)
+    assert row["optimality gap"] == pytest.approx(1 - 0.35)
+    assert row["IQM_lo"] <= row["IQM"] <= row["IQM_hi"]
+
+
+def test_probability_of_improvement_counts_pairs_of_runs_with_ties_as_half():
+    x, y = np.array([[0.5], [0.7], [0.9]]), np.array([[0.6], [0.6], [0.7]])
+    # x's runs against y's: 0.5 beats none; 0.7 beats two and ties one; 0.9 beats three -> 5.5 / 9
+    table = aggregate.improvement_table({"x": x, "y": y}, [("x", "y")])
+    assert table["P(X > Y)"].iloc[0] == pytest.approx(5.5 / 9)
+
+
+def test_score_matrices_keep_the_tasks_every_method_finished_and_the_fewest_runs():
+    finals = pd.DataFrame({"task": ["t1", "t1", "t1", "t2"], "method": ["a", "a", "b", "a"], "seed": [1, 0, 0, 0],
+                           "coverage": [0.4, 0.3, 0.5, 0.9]})
+    matrices, tasks, n = aggregate.score_matrices(finals, ["a", "b"])
+    assert tasks == ["t1"] and n == 1  # t2 has no run of b; b has one run on t1
+    assert matrices["a"].tolist() == [[0.3]] and matrices["b"].tolist() == [[0.5]]  # seed order
+
+
+def test_sample_efficiency_against_env_steps_reads_each_run_at_the_tasks_fewest_steps():
+    metrics = pd.concat([
+        _run("t", "a", 0, [0, 100, 200], [0.1, 0.5, 0.9]),
+        _run("t", "b", 0, [0, 50, 100], [0.2, 0.3, 0.4]),  # b's last iteration took the task's fewest steps: 100
+    ])
+    fractions = np.array([0.0, 0.5, 1.0])
+    points, _ = aggregate.budget_curves(metrics, ["a", "b"], ["t"], 1, fractions, x="env_steps")
+    # at 0, 50 and 100 steps: a's last iteration at or below them is 0, 0, 1; b's 0, 1, 2
+    assert points["a"].tolist() == pytest.approx([0.1, 0.1, 0.5])
+    assert points["b"].tolist() == pytest.approx([0.2, 0.3, 0.4])
+    points, _ = aggregate.budget_curves(metrics, ["a", "b"], ["t"], 1, fractions)  # outer iterations 0, 1, 2
+    assert points["a"].tolist() == pytest.approx([0.1, 0.5, 0.9])
+    with pytest.raises(ValueError, match="choose one of"):
+        aggregate.budget_curves(metrics, ["a"], ["t"], 1, fractions, x="seconds")
+
+
+def test_intervals_do_not_depend_on_what_the_process_drew_before_and_leave_its_generator_alone():
+    # rliable resamples from numpy's global generator; every interval here seeds it for the call
+    from goalgan_core.study.stats import bootstrap_ci
+
+    scores = np.array([[0.902], [0.979], [0.863], [0.799], [0.968]])
+    results = []
+    for seed in (1, 2):
+        np.random.seed(seed)
+        before = np.random.get_state()[1].copy()
+        results.append((bootstrap_ci(scores)[1:], aggregate.aggregate_table({"m": scores}).iloc[0].to_dict(),
+                        aggregate.performance_profiles({"m": scores}, np.linspace(0, 1, 5))[1]["m"]))
+        assert np.array_equal(np.random.get_state()[1], before)
+    (ci_1, table_1, profile_1), (ci_2, table_2, profile_2) = results
+    assert np.array_equal(ci_1[0], ci_2[0]) and np.array_equal(ci_1[1], ci_2[1])
+    assert table_1 == table_2 and np.array_equal(profile_1, profile_2)
