@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures reproduce study bench ant-queue teacher-grid clean-venv
+.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -28,6 +28,12 @@ figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
 	-$(VENV)/bin/goalgan reproduce --reference $(RESULTS) --no-progress
 	-$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --method goal-gan --cheapest 1 --until-iteration 1 --no-progress
+
+# the paper-scale figures that have paper-budget runs (docs/ant.md), redrawn into paper_figures/paper/
+# from the runs as far as they got; computes nothing
+PAPER_FIGURES := fig02_ant_learning_curves,fig03_antmaze_goals,supp09_freeant_goals,supp12_multipath_curves,supp13_sagg_riac
+paper-figures: venv
+	$(VENV)/bin/goalgan figures --scale paper --only $(PAPER_FIGURES) --jobs $(JOBS) --results $(RESULTS) --no-compute --unfinished
 
 # every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one
 reproduce: venv
