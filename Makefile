@@ -60,6 +60,7 @@ bench: venv
 	$(VENV)/bin/python benchmarks/ant.py
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env ant-maze
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env free-ant
+	$(VENV)/bin/python benchmarks/blas_products.py
 
 clean-venv:
 	rm -rf $(VENV)
