@@ -70,8 +70,8 @@ def _aggregates(scores: np.ndarray) -> np.ndarray:
 def _intervals(score_dict: dict, func) -> tuple[dict, dict]:
     from rliable import library
 
-    with warnings.catch_warnings(), global_seed(SEED):  # arch's notice that RandomState will give way to Generator
-        warnings.simplefilter("ignore", FutureWarning)
+    with warnings.catch_warnings(), global_seed(SEED):
+        warnings.simplefilter("ignore", FutureWarning)  # arch's notice that RandomState will give way to Generator
         return library.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(SEED))
 
 

@@ -45,8 +45,8 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
         return point, point.copy(), point.copy()
     from rliable import library
 
-    with warnings.catch_warnings(), global_seed(random_state):  # arch's notice that RandomState will give way to Generator
-        warnings.simplefilter("ignore", FutureWarning)
+    with warnings.catch_warnings(), global_seed(random_state):
+        warnings.simplefilter("ignore", FutureWarning)  # arch's notice that RandomState will give way to Generator
         _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0), reps=reps,
                                                       confidence_interval_size=ci,
                                                       random_state=np.random.RandomState(random_state))
