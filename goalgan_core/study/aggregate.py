@@ -16,7 +16,6 @@ not an interval (the issue of two seeds: a percentile interval over them is thei
 
 from __future__ import annotations
 
-import warnings
 from typing import Sequence
 
 import numpy as np
@@ -70,8 +69,7 @@ def _aggregates(scores: np.ndarray) -> np.ndarray:
 def _intervals(score_dict: dict, func) -> tuple[dict, dict]:
     from rliable import library
 
-    with warnings.catch_warnings(), global_seed(SEED):
-        warnings.simplefilter("ignore", FutureWarning)  # arch's notice that RandomState will give way to Generator
+    with global_seed(SEED):
         return library.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(SEED))
 
 
@@ -105,8 +103,7 @@ def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray
     coverage exceeds each threshold, and its interval."""
     from rliable import library
 
-    with warnings.catch_warnings(), global_seed(SEED):
-        warnings.simplefilter("ignore", FutureWarning)
+    with global_seed(SEED):
         return library.create_performance_profile(matrices, thresholds, reps=REPS)
 
 
@@ -135,16 +132,15 @@ def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence
             rows = metrics[(metrics["task"] == task) & (metrics["method"] == method) & metrics["finished"]]
             for seed in sorted(rows["seed"].unique())[:n]:
                 used[(task, method, seed)] = rows[rows["seed"] == seed].sort_values("outer_iteration")
+    wanted = {}
+    for task in tasks:
+        budget = min(float(r[x].iloc[-1]) for k, r in used.items() if k[0] == task)
+        wanted[task] = np.round(fractions * budget) if x == "outer_iteration" else fractions * budget
     curves = {}
     for method in methods:
-        per_task = []
-        for task in tasks:
-            runs = {k: r for k, r in used.items() if k[0] == task}
-            budget = min(float(r[x].iloc[-1]) for r in runs.values())
-            wanted = np.round(fractions * budget) if x == "outer_iteration" else fractions * budget
-            per_task.append(np.stack([
-                r["coverage"].to_numpy()[np.maximum(np.searchsorted(r[x].to_numpy(), wanted, side="right") - 1, 0)]
-                for k, r in runs.items() if k[1] == method]))
+        per_task = [np.stack([r["coverage"].to_numpy()[np.maximum(np.searchsorted(r[x].to_numpy(), wanted[task],
+                                                                                  side="right") - 1, 0)]
+                              for k, r in used.items() if k[:2] == (task, method)]) for task in tasks]
         curves[method] = np.stack(per_task, axis=1)  # runs x tasks x points
     # rliable's aggregate_iqm (scipy's 25% trimmed mean of all runs of all tasks), for every point at once
     return _intervals(curves, lambda s: trim_mean(s.reshape(-1, s.shape[-1]), 0.25, axis=0))

@@ -23,11 +23,15 @@ import numpy as np
 
 @contextlib.contextmanager
 def global_seed(seed: int) -> Iterator[None]:
-    """numpy's global random generator seeded with ``seed`` inside the block, restored after it."""
+    """What every rliable bootstrap here runs under: numpy's global random generator seeded with
+    ``seed`` inside the block and restored after it, and arch's notice that RandomState will give
+    way to Generator silenced."""
     state = np.random.get_state()
     np.random.seed(seed)
     try:
-        yield
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            yield
     finally:
         np.random.set_state(state)
 
@@ -45,8 +49,7 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: fl
         return point, point.copy(), point.copy()
     from rliable import library
 
-    with warnings.catch_warnings(), global_seed(random_state):
-        warnings.simplefilter("ignore", FutureWarning)  # arch's notice that RandomState will give way to Generator
+    with global_seed(random_state):
         _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0), reps=reps,
                                                       confidence_interval_size=ci,
                                                       random_state=np.random.RandomState(random_state))
