@@ -12,7 +12,8 @@ process; the figure is numpy's time over torch's (medians). It also checks that 
 give the same bits at one and at two OpenBLAS threads (GEMM splits rows and columns among its
 threads, not the sums), which a route of TRPO through OpenBLAS would need.
 
-Run: ``python benchmarks/blas_products.py [--repeats N]``; writes benchmarks/blas_products.json.
+Run: ``python benchmarks/blas_products.py [--repeats N] [--quick]``; writes benchmarks/blas_products.json
+(not with --quick, which only checks that it runs).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from goalgan_core import numerics
 from goalgan_core.profiles import build_config
 torch.set_num_threads(1)
 cfg = build_config("ant-maze", "goal-gan", seed=0, scale="paper", profile="code")
-rows, chunk = cfg.trpo.batch_size, cfg.trpo.chunk_rows
+rows, chunk = int(sys.argv[3]) or cfg.trpo.batch_size, cfg.trpo.chunk_rows
 widths = [int(sys.argv[1]), *cfg.policy.hidden_sizes, int(sys.argv[2])]
 rng = np.random.default_rng(0)
 weights = [(rng.standard_normal((o, i)) / np.sqrt(i)).astype(np.float32) for i, o in zip(widths, widths[1:])]
@@ -74,9 +75,10 @@ print(json.dumps(out))
 """
 
 
-def one(mode: str, obs_dim: int, action_dim: int) -> dict:
+def one(mode: str, obs_dim: int, action_dim: int, rows: int) -> dict:
+    """One fresh process under ``mode``; ``rows`` 0 is the paper's batch."""
     environ = {**os.environ, "GOALGAN_NUMERICS": mode, "GOALGAN_THREADS": "1"}
-    out = subprocess.run([sys.executable, "-c", CHILD, str(obs_dim), str(action_dim)], env=environ,
+    out = subprocess.run([sys.executable, "-c", CHILD, str(obs_dim), str(action_dim), str(rows)], env=environ,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -84,7 +86,9 @@ def one(mode: str, obs_dim: int, action_dim: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="one repeat over 2 chunks: only checks that it runs")
     args = parser.parse_args()
+    repeats, rows = (1, 16384) if args.quick else (args.repeats, 0)
     import goalgan_core  # noqa: F401  (the pin, before numpy)
     from goalgan_core.numerics import cpu_kind
     from goalgan_core.profiles import build_config
@@ -97,9 +101,9 @@ def main() -> None:
     obs_dim = task.observation_input(np.zeros((1, task.obs_dim)), np.zeros((1, task.goal_dim))).shape[1]
     action_dim = task.action_dim
     runs: dict[str, list[dict]] = {"pinned": [], "native": []}
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         for mode in runs:
-            runs[mode].append(one(mode, obs_dim, action_dim))
+            runs[mode].append(one(mode, obs_dim, action_dim, rows))
     summary = {}
     for mode, rs in runs.items():
         t, n = statistics.median(r["torch_s"] for r in rs), statistics.median(r["numpy_s"] for r in rs)
@@ -111,7 +115,9 @@ def main() -> None:
               f"numpy / torch {summary[mode]['numpy_over_torch']}x")
     result = {"what": "the matrix products of one Fisher-vector product of the Ant policy over a paper-budget "
                       "batch, one thread", "rows": runs["pinned"][0]["rows"], "widths": runs["pinned"][0]["widths"],
-              "repeats": args.repeats, "cpu": cpu_kind(), **summary}
+              "repeats": repeats, "cpu": cpu_kind(), **summary}
+    if args.quick:
+        return
     Path(__file__).with_name("blas_products.json").write_text(json.dumps(result, indent=2) + "\n")
 
 
