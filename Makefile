@@ -61,6 +61,7 @@ bench: venv
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env ant-maze
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env free-ant
 	$(VENV)/bin/python benchmarks/blas_products.py
+	$(VENV)/bin/python benchmarks/chunked_pointmass.py
 
 clean-venv:
 	rm -rf $(VENV)

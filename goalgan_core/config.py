@@ -187,10 +187,12 @@ class TRPOConfig(Section):
     goal_draw: str = knob("first-pass", one_of(*GOAL_DRAWS))
     """How each episode of an outer iteration's batches gets its goal from the goal list:
     'first-pass' (the maze and Ant launchers) or 'iid' (the N-dim launcher); ``rollouts.GoalSchedule``."""
-    chunk_rows: int = knob(0, at_least(0))
-    """0: TRPO's passes over a batch run on the whole batch at once; N > 0: in chunks of N rows
-    on the run's threads with the hand-written Fisher-vector product (``learner.chunked``; same
-    mathematics, float32 sums in another order; results do not depend on the thread count)."""
+    chunk_rows: int = knob(8192, at_least(0))
+    """N > 0: TRPO's passes over a batch run in chunks of N rows on the run's threads with the
+    hand-written Fisher-vector product (``learner.chunked``; results do not depend on the thread
+    count); 0: on the whole batch at once through autograd, the same mathematics with float32
+    sums in another order and 1.3-1.4x slower on the point-mass tasks (docs/performance.md). A
+    route key (``ROUTE_KEYS``): runs stored with 0 resume with 0."""
 
 
 FIT_ALL_RULES = ("attempted", "attempted-goid-replay", "visited")
@@ -461,6 +463,22 @@ class RunConfig(Section):
     defaults of ``ExperimentConfig()``, which are neither profile's (``build_config`` applies one)."""
     scale: str = knob("none", one_of("none", *SCALES))
     """Budget scale the config was built from (informational); 'none': no scale applied."""
+
+
+ROUTE_KEYS = ("trpo.chunk_rows",)
+"""Config keys that choose how a run computes, not what: the same mathematics with float32 sums
+in another order. A run keeps the value it started with when it resumes (``RunStore.create``)
+and is compared with its siblings regardless of them (``goalgan reproduce``'s spread), so a
+default can change for new runs without stopping, or setting apart, the runs under way."""
+
+
+def without_route(config: dict[str, Any]) -> dict[str, Any]:
+    """A copy of ``to_dict`` output without the route keys."""
+    out = {section: dict(values) for section, values in config.items()}
+    for key in ROUTE_KEYS:
+        section, name = key.split(".")
+        out.get(section, {}).pop(name, None)
+    return out
 
 
 @dataclass(frozen=True)

@@ -49,13 +49,13 @@ the code's 64-64."""
 
 _ANT = {
     "env.horizon": 500, "env.eval_horizon": 400, "policy.hidden_sizes": (64, 64), "policy.learn_std": True,
-    "trpo.chunk_rows": 8192, "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
+    "goals.label_source": "trpo", "goals.lsgan_c": 1.0,
     "eval.n_rollouts": 3, "eval.cell_resolution": 4,
 }
 """Both profiles on the Ant (the authors' Ant launchers, goal_ant/ant_gan.py and
 maze_ant/maze_ant_gan.py): 500-step episodes, 400-step coverage episodes, 64-64 tanh policy with
 learned std (B.5's 32-32 describes the point mass), the linear value baseline (the code fits a
-Gaussian MLP for Free Ant). Speed: TRPO's passes in 8192-row chunks on the run's threads."""
+Gaussian MLP for Free Ant)."""
 
 _CODE = {
     "trpo.batch_size": 20000, "trpo.batch_unit": "steps", "trpo.gamma": 0.99, "trpo.gae_lambda": 1.0,

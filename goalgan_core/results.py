@@ -28,6 +28,7 @@ import json
 import os
 import platform
 import subprocess
+import sys
 import tempfile
 import zipfile
 from importlib import metadata
@@ -38,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core import numerics
-from goalgan_core.config import ExperimentConfig
+from goalgan_core.config import ExperimentConfig, without_route
 from goalgan_core.errors import ConfigError, ResultsError
 
 BOOKKEEPING_FILES = ("run.log", "error.txt", "budget.json")
@@ -168,7 +169,8 @@ class RunStore:
         """Prepare the directory. Returns (config to use, resuming?).
 
         A new run needs an empty or absent directory; ``resume`` needs a run of the same config
-        (the stored one is used so that nothing can drift). ``task_object`` names a task passed
+        but for the route keys (``config.ROUTE_KEYS``), and the stored one is used, so that
+        nothing can drift and a run keeps the route it started with. ``task_object`` names a task passed
         to ``run_experiment`` as an object (its name and class), stored and checked likewise.
         """
         config_path = self.dir / "config.json"
@@ -183,10 +185,13 @@ class RunStore:
             if stored.env.name != cfg.env.name:
                 raise ResultsError(f"{self.dir} holds a run of env {stored.env.name!r}, not {cfg.env.name!r}; "
                                    "resume with the same task or use another --out")
-            if stored.to_dict() != cfg.to_dict():
-                diff = _first_difference(stored.to_dict(), cfg.to_dict())
+            if without_route(stored.to_dict()) != without_route(cfg.to_dict()):
+                diff = _first_difference(without_route(stored.to_dict()), without_route(cfg.to_dict()))
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
+            if stored.to_dict() != cfg.to_dict():  # a route key: the run goes on as it started
+                diff = _first_difference(stored.to_dict(), cfg.to_dict())
+                print(f"goalgan: {self.dir} resumes with its own route ({diff})", file=sys.stderr)
             _check_numerics(self.dir, latest_numerics(manifest))
             stored_object = manifest.get("task_object")
             if stored_object != task_object:

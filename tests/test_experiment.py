@@ -48,6 +48,27 @@ def test_a_run_in_chunks_ends_bit_identical_to_an_uninterrupted_one(env, tmp_pat
 
 
 @pytest.mark.slow
+def test_a_run_resumes_with_the_route_it_started_with(tmp_path, capsys):
+    """A run stored with the whole-batch TRPO path (``trpo.chunk_rows = 0``, a route key), resumed
+    by the same command without that --set, goes on with its own path: it ends bit-identical to an
+    uninterrupted whole-batch run, not to the chunked path it would get when new."""
+    from goalgan_core.cli import main
+
+    args = ["run", "--env", "point-nd", "--dim", "2", "--scale", "smoke", "--seed", "2", "--no-progress"]
+    whole = ["--set", "trpo.chunk_rows=0"]
+    assert main(args + whole + ["--out", str(tmp_path / "whole")]) == 0
+    assert main(args + ["--out", str(tmp_path / "chunked")]) == 0
+    assert main(args + whole + ["--out", str(tmp_path / "cut"), "--until-iteration", "1"]) == 0
+    capsys.readouterr()
+    assert main(args + ["--out", str(tmp_path / "cut"), "--resume"]) == 0
+    assert "resumes with its own route (trpo.chunk_rows: stored 0, given 8192)" in capsys.readouterr().err
+    whole_run, cut, chunked = (_run_files(tmp_path / name) for name in ("whole", "cut", "chunked"))
+    pd.testing.assert_frame_equal(whole_run[1], cut[1])
+    assert not whole_run[1].equals(chunked[1])  # the routes do give other numbers
+    assert json.loads((tmp_path / "cut" / "config.json").read_text())["config"]["trpo"]["chunk_rows"] == 0
+
+
+@pytest.mark.slow
 def test_a_deadline_starts_no_iteration_that_would_end_after_it(smoke_cfg, tmp_path):
     import time
 

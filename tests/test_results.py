@@ -73,6 +73,9 @@ def test_a_run_directory_is_not_overwritten_or_resumed_with_another_config(tmp_p
     with pytest.raises(ResultsError, match="different config") as err:
         RunStore(tmp_path / "run").create(other, resume=True)
     assert "trpo.max_kl" in str(err.value) and "\n" not in str(err.value)
+    both = build_config("point-nd", dim=3, scale="smoke", overrides={"trpo.max_kl": "0.02", "trpo.chunk_rows": "0"})
+    with pytest.raises(ResultsError, match="different config .trpo.max_kl"):  # not the route key sorted first
+        RunStore(tmp_path / "run").create(both, resume=True)
     # the same config resumes; with no state saved yet, from the beginning
     assert RunStore(tmp_path / "run").create(cfg, resume=True) == (cfg, False)
 

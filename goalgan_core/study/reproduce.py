@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core import numerics
+from goalgan_core.config import without_route
 from goalgan_core.errors import GoalGANError
 from goalgan_core.results import RunStore, machine
 
@@ -77,13 +78,13 @@ class Spread(NamedTuple):
 
 def coverage_spread(run_dir: Path, recomputed: pd.DataFrame) -> Spread:
     """The recomputed coverage against the stored runs beside ``run_dir`` (``seed_*`` siblings)
-    whose config differs only in the seed."""
-    cfg = RunStore(run_dir).read_config().to_dict()
+    whose config differs only in the seed and the route keys."""
+    cfg = without_route(RunStore(run_dir).read_config().to_dict())
     curves = []
     for sibling in sorted(run_dir.parent.glob("seed_*")):
         try:
             other = RunStore(sibling)
-            other_cfg = other.read_config().to_dict()
+            other_cfg = without_route(other.read_config().to_dict())
         except GoalGANError:  # not a readable run: not part of the spread
             continue
         other_cfg["run"]["seed"] = cfg["run"]["seed"]
