@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid clean-venv
+.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid ant-quick-grid clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -49,6 +49,11 @@ ant-queue: venv
 # time at one thread, until MINUTES have passed; run it again to continue
 teacher-grid: venv
 	$(VENV)/bin/goalgan teacher-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
+
+# the quick-scale Ant grid (docs/ant.md): every other method on both Ant tasks, seeds 0-1, a
+# method's four runs together, one run at a time at one thread, until MINUTES have passed
+ant-quick-grid: venv
+	$(VENV)/bin/goalgan ant-quick-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

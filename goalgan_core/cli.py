@@ -102,7 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     queues = {"ant-queue": "advance the paper-budget Ant queue (every method of the paper's Ant figures, in a fixed "
                            "order; docs/ant.md) until the stop condition",
               "teacher-grid": "advance the runs of the later teachers' comparison (every teacher, Goal GAN and "
-                              "uniform on the point-mass tasks, 5 seeds; docs/results.md) until the stop condition"}
+                              "uniform on the point-mass tasks, 5 seeds; docs/results.md) until the stop condition",
+              "ant-quick-grid": "advance the quick-scale Ant grid (every method but Goal GAN and uniform on both Ant "
+                                "tasks, seeds 0-1, a method's four runs together; docs/ant.md) until the stop condition"}
     for name, text in queues.items():
         queue = sub.add_parser(name, help=text)
         queue.add_argument("--out", default="results", help="results tree (default: results)")
@@ -189,7 +191,7 @@ def _main(argv: Sequence[str] | None) -> int:
             return _figures(args)
         if args.command == "sweep":
             return _sweep(args)
-        if args.command in ("ant-queue", "teacher-grid"):
+        if args.command in QUEUES:
             return _queue(args)
         if args.command == "show":
             return _show(args)
@@ -281,11 +283,16 @@ def _sweep(args: argparse.Namespace) -> int:
     return 1 if report.failed else 0
 
 
-def _queue(args: argparse.Namespace) -> int:
-    """``ant-queue`` and ``teacher-grid``: print where the runs stand, or advance them."""
-    from goalgan_core.study import ant_queue, teacher_grid
+QUEUES = {"ant-queue": "ant_queue", "teacher-grid": "teacher_grid", "ant-quick-grid": "ant_quick_grid"}
+"""The commands that advance a fixed list of runs, and their modules in ``goalgan_core.study``."""
 
-    module = ant_queue if args.command == "ant-queue" else teacher_grid
+
+def _queue(args: argparse.Namespace) -> int:
+    """``ant-queue``, ``teacher-grid`` and ``ant-quick-grid``: print where the runs stand, or
+    advance them."""
+    import importlib
+
+    module = importlib.import_module(f"goalgan_core.study.{QUEUES[args.command]}")
     rows = module.status(args.out)
     if args.status:
         import pandas as pd

@@ -68,3 +68,15 @@ def test_intervals_do_not_depend_on_what_the_process_drew_before_and_leave_its_g
     (ci_1, table_1, profile_1), (ci_2, table_2, profile_2) = results
     assert np.array_equal(ci_1[0], ci_2[0]) and np.array_equal(ci_1[1], ci_2[1])
     assert table_1 == table_2 and np.array_equal(profile_1, profile_2)
+
+
+def test_summary_aggregates_each_method_over_its_own_runs():
+    """A teacher with one seed so far is listed with its point estimate and does not cut Goal
+    GAN's five seeds to one (whose IQM over coverage 0.0-0.4, five runs each, is 0.2 by symmetry)."""
+    tasks = [f"point-nd-{d}" for d in range(2, 7)]
+    runs = [_run(t, "goal-gan", s, [0, 10], [0.0, s / 10]) for t in tasks for s in range(5)]
+    runs += [_run(t, "alp-gmm", 0, [0, 10], [0.0, 0.5]) for t in tasks]
+    text = aggregate.aggregate_markdown(pd.concat(runs, ignore_index=True))
+    section = text.split("## N-dim point mass, N = 2-6")[1].split("##")[0]
+    assert "| goal-gan | 5 | 0.200 [" in section
+    assert "| alp-gmm | 1 | 0.500 | 0.500 | 0.500 | 0.500 |" in section

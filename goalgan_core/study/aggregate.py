@@ -157,29 +157,35 @@ of a group is aggregated over it."""
 
 def aggregate_markdown(metrics: pd.DataFrame) -> str:
     """SUMMARY.md's section of rliable aggregates: per task group, the methods finished on all of
-    its tasks, with IQM, mean, median and optimality gap of final coverage (intervals from
-    ``stats.MIN_SEEDS_FOR_CI`` runs per task on)."""
+    its tasks, with IQM, mean, median and optimality gap of final coverage. Each method takes its
+    own first n runs per task (n: its fewest on any task of the group), so that a method with one
+    seed so far does not cut another's five to one; intervals from ``stats.MIN_SEEDS_FOR_CI`` runs
+    per task on."""
     from goalgan_core.study.plotting import METHOD_ORDER
     from goalgan_core.study.stats import MIN_SEEDS_FOR_CI
 
     finals = final_scores(metrics)
     lines = ["# Aggregates across tasks (rliable)", "",
              "Final coverage of every finished run, aggregated across the tasks of a group with rliable: the "
-             "interquartile mean (IQM), mean, median and optimality gap (1 - coverage, averaged), each task's "
-             f"first n runs in seed order (n: the fewest of any method on any task of the group); from "
-             f"{MIN_SEEDS_FOR_CI} runs per task on, 95% stratified bootstrap intervals ({REPS} resamples, "
-             f"random_state={SEED}).", ""]
+             "interquartile mean (IQM), mean, median and optimality gap (1 - coverage, averaged), each method "
+             "over its first n runs per task in seed order (n, in the table: its fewest on any task of the "
+             f"group); from {MIN_SEEDS_FOR_CI} runs per task on, 95% stratified bootstrap intervals ({REPS} "
+             f"resamples, random_state={SEED}).", ""]
     for group, tasks in TASK_GROUPS.items():
         methods = [m for m in METHOD_ORDER if finished_on(finals, m, tasks)]
         if not methods:
             continue
-        matrices, _, n = score_matrices(finals, methods, tasks)
+        matrices, runs = {}, {}
+        for method in methods:
+            own, _, runs[method] = score_matrices(finals, [method], tasks)
+            matrices[method] = own[method]
         table = aggregate_table(matrices)
-        lines += [f"## {group} ({n} run(s) per task)", "", "| method | " + " | ".join(AGGREGATES) + " |",
-                  "| --- |" + " --- |" * len(AGGREGATES)]
+        lines += [f"## {group}", "", "| method | runs per task | " + " | ".join(AGGREGATES) + " |",
+                  "| --- | --- |" + " --- |" * len(AGGREGATES)]
         for _, row in table.iterrows():
+            n = runs[row["method"]]
             cells = [f"{row[a]:.3f} [{row[a + '_lo']:.3f}, {row[a + '_hi']:.3f}]" if n >= MIN_SEEDS_FOR_CI
                      else f"{row[a]:.3f}" for a in AGGREGATES]
-            lines.append(f"| {row['method']} | " + " | ".join(cells) + " |")
+            lines.append(f"| {row['method']} | {n} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)

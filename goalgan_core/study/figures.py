@@ -67,16 +67,14 @@ ANT_PANELS: dict[str, tuple[str, ...]] = {
 
 ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
     "smoke": ("goal-gan", "uniform"),
-    "quick": ("goal-gan", "uniform"),
+    "quick": ("goal-gan", "uniform", "sagg-riac"),
     "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
 }
 """The methods fig02 draws at each scale. At ``paper`` every method of the figure, as far as the
 paper-budget queue has got (``goalgan ant-queue``, docs/ant.md; drawn with ``unfinished``). At
-``quick`` the methods whose quick-scale Ant runs the archive holds for both tasks and seeds (a
-method joins once its runs are committed, so that ``make figures`` computes none)."""
-
-ANT_METHODS = ANT_METHODS_AT["quick"]
-"""Methods of the other Ant figures' runs at the default scale."""
+``quick`` the methods whose quick-scale Ant runs the archive holds for both seeds of each task
+the figure draws them on (SAGG-RIAC: the Ant Maze); a method joins once its runs are committed
+(``goalgan ant-quick-grid``), so that ``make figures`` computes none."""
 
 
 def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
