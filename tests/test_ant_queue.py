@@ -24,14 +24,16 @@ def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_pape
 
 
 def test_the_quick_grid_runs_each_methods_four_runs_together_with_the_oracle_last(tmp_path, capsys):
-    from goalgan_core.methods import PAPER_METHODS  # noqa: F401  (the registry the grid draws from)
     from goalgan_core.study import ant_quick_grid
+    from goalgan_core.study.figures import ANT_PANELS
 
     rows = ant_quick_grid.status(tmp_path)
     methods = [r["run"].split("/")[1] for r in rows]
     assert len(rows) == len({r["run"] for r in rows}) == 28 and {r["total"] for r in rows} == {40}
     assert all(len(set(methods[i:i + 4])) == 1 for i in range(0, 28, 4))  # method-major: four runs each
     assert methods[-4:] == ["oracle"] * 4 and not {"goal-gan", "uniform"} & set(methods)
+    figure_methods = set(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) - {"goal-gan", "uniform"}
+    assert figure_methods | {"goal-gan-true-label", "goal-gan-progress"} == set(methods)  # fig02's and supp08's
     assert {r["run"].split("/")[0] for r in rows[:4]} == {"ant-maze", "free-ant"}
     assert main(["ant-quick-grid", "--out", str(tmp_path), "--status"]) == 0
     assert "free-ant/oracle/seed_1" in capsys.readouterr().out
