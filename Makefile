@@ -66,7 +66,7 @@ bench: venv
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env ant-maze
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env free-ant
 	$(VENV)/bin/python benchmarks/blas_products.py
-	$(VENV)/bin/python benchmarks/chunked_pointmass.py
+	$(VENV)/bin/python benchmarks/trpo_routes.py
 
 clean-venv:
 	rm -rf $(VENV)

@@ -193,6 +193,13 @@ class TRPOConfig(Section):
     count); 0: on the whole batch at once through autograd, the same mathematics with float32
     sums in another order and 1.3-1.4x slower on the point-mass tasks (docs/performance.md). A
     route key (``ROUTE_KEYS``): runs stored with 0 resume with 0."""
+    products: str = knob("numpy", one_of("numpy", "torch"))
+    """Whose matrix products the chunked Fisher-vector product runs on (``chunk_rows`` > 0; the
+    conjugate gradient's products are most of TRPO's time): 'numpy', OpenBLAS, whose kernels the
+    numerics pin fixes at ``Haswell``, which run at full speed on every AVX2 CPU; or 'torch', MKL,
+    whose reproducible ``COMPATIBLE`` branch under the pin is about twice as slow on these skinny
+    products (``benchmarks/blas_products.py``, docs/performance.md). The activations they reuse
+    come from torch either way. A route key: runs stored before it existed computed with 'torch'."""
 
 
 FIT_ALL_RULES = ("attempted", "attempted-goid-replay", "visited")
@@ -465,11 +472,12 @@ class RunConfig(Section):
     """Budget scale the config was built from (informational); 'none': no scale applied."""
 
 
-ROUTE_KEYS = ("trpo.chunk_rows",)
+ROUTE_KEYS: dict[str, Any] = {"trpo.chunk_rows": 0, "trpo.products": "torch"}
 """Config keys that choose how a run computes, not what: the same mathematics with float32 sums
 in another order. A run keeps the value it started with when it resumes (``RunStore.create``)
 and is compared with its siblings regardless of them (``goalgan reproduce``'s spread), so a
-default can change for new runs without stopping, or setting apart, the runs under way."""
+default can change for new runs without stopping, or setting apart, the runs under way. Each
+maps to the value a stored config that lacks the key was computed with (``with_stored_route``)."""
 
 
 def without_route(config: dict[str, Any]) -> dict[str, Any]:
@@ -478,6 +486,18 @@ def without_route(config: dict[str, Any]) -> dict[str, Any]:
     for key in ROUTE_KEYS:
         section, name = key.split(".")
         out.get(section, {}).pop(name, None)
+    return out
+
+
+def with_stored_route(config: dict[str, Any]) -> dict[str, Any]:
+    """A stored config (``to_dict`` output, as config.json holds it) with the route keys it was
+    written without set to the values it was computed with: a config stored before a route key
+    existed has the route of its time, not today's default."""
+    out = {section: dict(values) if isinstance(values, dict) else values for section, values in config.items()}
+    for key, legacy in ROUTE_KEYS.items():
+        section, name = key.split(".")
+        if isinstance(out.get(section), dict):
+            out[section].setdefault(name, legacy)
     return out
 
 

@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core import numerics
-from goalgan_core.config import ExperimentConfig, without_route
+from goalgan_core.config import ExperimentConfig, with_stored_route, without_route
 from goalgan_core.errors import ConfigError, ResultsError
 
 BOOKKEEPING_FILES = ("run.log", "error.txt", "budget.json")
@@ -244,7 +244,7 @@ class RunStore:
     def read_config(self, manifest: dict[str, Any] | None = None) -> ExperimentConfig:
         """The stored config (from ``manifest`` when the caller has read it already)."""
         try:
-            return ExperimentConfig.from_dict((manifest or self.read_manifest())["config"])
+            return ExperimentConfig.from_dict(with_stored_route((manifest or self.read_manifest())["config"]))
         except ConfigError as err:
             raise ResultsError(f"{self.dir / 'config.json'} holds an invalid config: {err}") from None
 

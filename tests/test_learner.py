@@ -102,10 +102,13 @@ def test_both_fisher_products_are_the_hessian_of_the_mean_kl(learn_std):
                         dtype=torch.float32)
     expected = _mean_kl_hessian(policy, obs) @ v + 0.1 * v
     whole = gaussian_fisher_product(policy, obs, 0.1)(v)
-    chunked = ChunkedBatch(policy, obs, actions, adv, chunk_rows=256, threads=2).fisher_product(0.1)(v)
     torch.testing.assert_close(whole, expected, rtol=1e-4, atol=1e-5)
-    torch.testing.assert_close(chunked, expected, rtol=1e-4, atol=1e-5)
-    torch.testing.assert_close(chunked, whole, rtol=1e-5, atol=1e-6)
+    for products in ("torch", "numpy"):  # the same passes on torch's BLAS and on numpy's
+        chunked = ChunkedBatch(policy, obs, actions, adv, chunk_rows=256, threads=2,
+                               products=products).fisher_product(0.1)(v)
+        assert chunked.dtype == torch.float32 and chunked.shape == v.shape
+        torch.testing.assert_close(chunked, expected, rtol=1e-4, atol=1e-5)
+        torch.testing.assert_close(chunked, whole, rtol=1e-5, atol=1e-6)
 
 
 def test_trpo_step_improves_surrogate_within_kl_bound():
@@ -165,13 +168,18 @@ def _trpo_batch(n=3000, seed=0):
     return obs, actions, adv
 
 
-def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch():
+@pytest.mark.parametrize("products", ["torch", "numpy"])
+def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch(products):
+    from goalgan_core.threads import one_blas_thread
+
     obs, actions, adv = _trpo_batch(n=5000)
     results = {}
     for name, chunk_rows, threads in [("whole", 0, 1), ("one", 1024, 1), ("two", 1024, 2), ("three", 1024, 3)]:
         torch.manual_seed(0)
         policy = GaussianMLPPolicy(7, 3, (16, 16))
-        stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows), threads=threads)
+        with one_blas_thread():  # as in a run
+            stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows, products=products),
+                                threads=threads)
         results[name] = (torch.nn.utils.parameters_to_vector(policy.parameters()).detach().numpy(), stats)
     for name in ("two", "three"):  # bit-identical: fixed chunks, partial sums added in chunk order
         np.testing.assert_array_equal(results[name][0], results["one"][0])

@@ -117,3 +117,19 @@ def test_damaged_files_are_one_line_errors_that_say_what_to_do(tmp_path):
     (tmp_path / "run" / "config.json").write_text("{")
     with pytest.raises(ResultsError, match="is corrupt \\(not valid JSON\\)"):
         store.read_config()
+
+
+def test_a_config_stored_before_a_route_key_existed_reads_as_the_route_it_was_computed_with(tmp_path, capsys):
+    """config.json written before ``trpo.products`` existed was computed on torch's products, not
+    on today's default; resumed by today's command it keeps them (``config.ROUTE_KEYS``)."""
+    cfg = build_config("point-nd", dim=2, scale="smoke")
+    assert cfg.trpo.products == "numpy"
+    store = RunStore(tmp_path / "run")
+    store.create(cfg, resume=False)
+    manifest = json.loads((tmp_path / "run" / "config.json").read_text())
+    del manifest["config"]["trpo"]["products"]
+    (tmp_path / "run" / "config.json").write_text(json.dumps(manifest))
+    assert store.read_config().trpo.products == "torch"
+    stored, _ = RunStore(tmp_path / "run").create(cfg, resume=True)
+    assert stored.trpo.products == "torch"
+    assert "resumes with its own route (trpo.products: stored 'torch', given 'numpy')" in capsys.readouterr().err

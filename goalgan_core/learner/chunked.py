@@ -42,8 +42,10 @@ class ChunkedBatch:
     """A TRPO batch (inputs, actions, normalised advantages) split into fixed row chunks."""
 
     def __init__(self, policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
-                 advantages: torch.Tensor, chunk_rows: int, threads: int) -> None:
-        self.policy, self.n = policy, obs.shape[0]
+                 advantages: torch.Tensor, chunk_rows: int, threads: int, products: str = "torch") -> None:
+        if products not in ("torch", "numpy"):
+            raise ValueError(f"products must be 'torch' or 'numpy', got {products!r}")
+        self.policy, self.n, self.products = policy, obs.shape[0], products
         self.pool = thread_pool(max(1, threads))
         self.obs = torch.split(obs, chunk_rows)
         self.actions = torch.split(actions, chunk_rows)
@@ -123,6 +125,8 @@ class ChunkedBatch:
             return hs, slopes
 
         cache = self.map(activations)
+        if self.products == "numpy":
+            return self._numpy_product(weights, shapes, cache, scale, learn_std, damping)
 
         def chunk_product(i: int, tangents: list[tuple[torch.Tensor, torch.Tensor]]) -> list[torch.Tensor]:
             hs, slopes = cache[i]
@@ -149,6 +153,51 @@ class ChunkedBatch:
             for other in per_chunk[1:]:
                 total = [a + b for a, b in zip(total, other)]
             pieces = [torch.cat(total)]
+            if learn_std:
+                pieces.append(2.0 * v[n_mean:])
+            return torch.cat(pieces) + damping * v
+
+        return product
+
+    def _numpy_product(self, weights: list[torch.Tensor], shapes: list, cache: list, scale: torch.Tensor,
+                       learn_std: bool, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
+        """``fisher_product`` with its matrix products on numpy's BLAS (``trpo.products =
+        'numpy'``): the same passes over the same torch activations (views, not copies), the
+        products through OpenBLAS at one thread (``threads.one_blas_thread`` holds it there
+        while a run runs), the partial sums added in chunk order."""
+        import numpy as np
+
+        ws = [w.numpy() for w in weights]
+        acts = [([h.numpy() for h in hs], [d.numpy() for d in slopes]) for hs, slopes in cache]
+        sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
+        n_mean, inv_var = sum(sizes), scale.numpy()
+
+        def chunk_product(i: int, tangents: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+            hs, slopes = acts[i]
+            jv = None  # forward mode: d mean = J v, layer by layer
+            for layer, (dw, db) in enumerate(tangents):
+                z = hs[layer] @ dw.T
+                z += db
+                if jv is not None:
+                    z += jv @ ws[layer].T
+                jv = z * slopes[layer] if layer < len(slopes) else z
+            g = jv * inv_var  # diag(1/sigma^2) / N
+            out = []
+            for layer in reversed(range(len(ws))):  # backward: J^T g
+                out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
+                if layer > 0:
+                    g = (g @ ws[layer]) * slopes[layer - 1]
+            return out[::-1]
+
+        def product(v: torch.Tensor) -> torch.Tensor:
+            parts = np.split(v[:n_mean].detach().numpy(), np.cumsum(sizes)[:-1])
+            tangents = [(parts[2 * k].reshape(tuple(w)), parts[2 * k + 1].reshape(tuple(b)))
+                        for k, (w, b) in enumerate(shapes)]
+            per_chunk = self.map(lambda i: chunk_product(i, tangents))
+            total = per_chunk[0]
+            for other in per_chunk[1:]:
+                total = [a + b for a, b in zip(total, other)]
+            pieces = [torch.from_numpy(np.concatenate(total))]
             if learn_std:
                 pieces.append(2.0 * v[n_mean:])
             return torch.cat(pieces) + damping * v

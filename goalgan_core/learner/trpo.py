@@ -106,7 +106,7 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
 def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: torch.Tensor,
                     actions: torch.Tensor, adv: torch.Tensor, cfg: TRPOConfig, threads: int) -> TRPOStats:
     """The same step as ``trpo_update`` with the batch's passes chunked and threaded."""
-    batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads)
+    batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads, cfg.products)
     loss, g = batch.loss_and_grad(params)
 
     def evaluate(x: torch.Tensor) -> tuple[float, float]:
