@@ -170,16 +170,13 @@ def _trpo_batch(n=3000, seed=0):
 
 @pytest.mark.parametrize("products", ["torch", "numpy"])
 def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch(products):
-    from goalgan_core.threads import one_blas_thread
-
     obs, actions, adv = _trpo_batch(n=5000)
     results = {}
     for name, chunk_rows, threads in [("whole", 0, 1), ("one", 1024, 1), ("two", 1024, 2), ("three", 1024, 3)]:
         torch.manual_seed(0)
         policy = GaussianMLPPolicy(7, 3, (16, 16))
-        with one_blas_thread():  # as in a run
-            stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows, products=products),
-                                threads=threads)
+        stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows, products=products),
+                            threads=threads)
         results[name] = (torch.nn.utils.parameters_to_vector(policy.parameters()).detach().numpy(), stats)
     for name in ("two", "three"):  # bit-identical: fixed chunks, partial sums added in chunk order
         np.testing.assert_array_equal(results[name][0], results["one"][0])

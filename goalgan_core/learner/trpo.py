@@ -10,6 +10,7 @@ One update, read against the paper:
 
 from __future__ import annotations
 
+import contextlib
 from typing import NamedTuple
 
 import torch
@@ -20,6 +21,7 @@ from goalgan_core.learner import exact
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.chunked import ChunkedBatch
 from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
+from goalgan_core.threads import one_blas_thread
 
 
 class TRPOStats(NamedTuple):
@@ -105,7 +107,9 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
 
 def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: torch.Tensor,
                     actions: torch.Tensor, adv: torch.Tensor, cfg: TRPOConfig, threads: int) -> TRPOStats:
-    """The same step as ``trpo_update`` with the batch's passes chunked and threaded."""
+    """The same step as ``trpo_update`` with the batch's passes chunked and threaded. numpy's
+    products (``cfg.products``) run with its BLAS at one thread, whoever calls: OpenBLAS's own
+    threads would make their bits depend on the machine's cores."""
     batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads, cfg.products)
     loss, g = batch.loss_and_grad(params)
 
@@ -113,7 +117,8 @@ def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: 
         vector_to_parameters(x, params)
         return batch.loss_and_kl()
 
-    return _trust_region_step(params, loss, g, batch.fisher_product(cfg.cg_damping), evaluate, cfg)
+    with one_blas_thread() if cfg.products == "numpy" else contextlib.nullcontext():
+        return _trust_region_step(params, loss, g, batch.fisher_product(cfg.cg_damping), evaluate, cfg)
 
 
 def _trust_region_step(params: list[torch.Tensor], loss: float, g: torch.Tensor, fisher_vector_product,
