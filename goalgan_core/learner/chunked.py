@@ -14,8 +14,13 @@ largest cost of an outer iteration after the physics, and torch ran them on one 
   parameters and 2 I for the log-std (the Hessian of the mean KL at the old parameters; tests
   compare it with the dense Hessian of the mean KL).
 
-The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) in the last bits of
-float32 sums, so a run records which one it used.
+* the products of that Fisher-vector product can run on numpy's OpenBLAS (``trpo.products =
+  'numpy'``, the default), which under the numerics pin is about twice as fast on these skinny
+  products as torch's MKL in its reproducible branch (``benchmarks/blas_products.py``).
+
+The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) and between the two
+products in the last bits of float32 sums, so a run records which route it used
+(``config.ROUTE_KEYS``).
 """
 
 from __future__ import annotations
