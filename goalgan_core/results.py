@@ -185,13 +185,14 @@ class RunStore:
             if stored.env.name != cfg.env.name:
                 raise ResultsError(f"{self.dir} holds a run of env {stored.env.name!r}, not {cfg.env.name!r}; "
                                    "resume with the same task or use another --out")
-            if without_route(stored.to_dict()) != without_route(cfg.to_dict()):
-                diff = _first_difference(without_route(stored.to_dict()), without_route(cfg.to_dict()))
+            kept, given = stored.to_dict(), cfg.to_dict()
+            if without_route(kept) != without_route(given):
+                diff = _first_difference(without_route(kept), without_route(given))
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
-            if stored.to_dict() != cfg.to_dict():  # a route key: the run goes on as it started
-                diff = _first_difference(stored.to_dict(), cfg.to_dict())
-                print(f"goalgan: {self.dir} resumes with its own route ({diff})", file=sys.stderr)
+            if kept != given:  # a route key: the run goes on as it started
+                print(f"goalgan: {self.dir} resumes with its own route ({_first_difference(kept, given)})",
+                      file=sys.stderr)
             _check_numerics(self.dir, latest_numerics(manifest))
             stored_object = manifest.get("task_object")
             if stored_object != task_object:

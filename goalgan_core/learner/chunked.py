@@ -153,14 +153,8 @@ class ChunkedBatch:
         def product(v: torch.Tensor) -> torch.Tensor:
             parts = torch.split(v[:n_mean], sizes)
             tangents = [(parts[2 * k].reshape(w), parts[2 * k + 1].reshape(b)) for k, (w, b) in enumerate(shapes)]
-            per_chunk = self.map(lambda i: chunk_product(i, tangents))
-            total = per_chunk[0]
-            for other in per_chunk[1:]:
-                total = [a + b for a, b in zip(total, other)]
-            pieces = [torch.cat(total)]
-            if learn_std:
-                pieces.append(2.0 * v[n_mean:])
-            return torch.cat(pieces) + damping * v
+            total = _in_chunk_order(self.map(lambda i: chunk_product(i, tangents)))
+            return _with_log_std(torch.cat(total), v, n_mean, learn_std, damping)
 
         return product
 
@@ -198,13 +192,23 @@ class ChunkedBatch:
             parts = np.split(v[:n_mean].detach().numpy(), np.cumsum(sizes)[:-1])
             tangents = [(parts[2 * k].reshape(tuple(w)), parts[2 * k + 1].reshape(tuple(b)))
                         for k, (w, b) in enumerate(shapes)]
-            per_chunk = self.map(lambda i: chunk_product(i, tangents))
-            total = per_chunk[0]
-            for other in per_chunk[1:]:
-                total = [a + b for a, b in zip(total, other)]
-            pieces = [torch.from_numpy(np.concatenate(total))]
-            if learn_std:
-                pieces.append(2.0 * v[n_mean:])
-            return torch.cat(pieces) + damping * v
+            total = _in_chunk_order(self.map(lambda i: chunk_product(i, tangents)))
+            return _with_log_std(torch.from_numpy(np.concatenate(total)), v, n_mean, learn_std, damping)
 
         return product
+
+
+def _in_chunk_order(per_chunk: list[list]) -> list:
+    """The chunks' partial products added in chunk order, so that the sum does not depend on
+    how many threads computed them."""
+    total = per_chunk[0]
+    for other in per_chunk[1:]:
+        total = [a + b for a, b in zip(total, other)]
+    return total
+
+
+def _with_log_std(mean_part: torch.Tensor, v: torch.Tensor, n_mean: int, learn_std: bool,
+                  damping: float) -> torch.Tensor:
+    """F v from its mean parameters' part: the log-std's block is 2 I; plus the damping."""
+    pieces = [mean_part, 2.0 * v[n_mean:]] if learn_std else [mean_part]
+    return torch.cat(pieces) + damping * v
