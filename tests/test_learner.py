@@ -183,3 +183,33 @@ def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_wh
         assert results[name][1] == results["one"][1]
     np.testing.assert_allclose(results["one"][0], results["whole"][0], rtol=1e-4, atol=1e-5)
     assert results["one"][1].linesearch_success and results["one"][1].mean_kl <= TRPOConfig().max_kl
+
+
+@pytest.mark.parametrize("route", [{"chunk_rows": 0}, {"chunk_rows": 1024, "products": "torch"},
+                                   {"chunk_rows": 1024, "products": "numpy"}])
+def test_trpo_stats_are_the_loss_and_kl_at_the_parameters_it_leaves(route):
+    """An accepted step reports the line search's own evaluation, a rollback the old
+    parameters' (KL exactly 0): both equal a fresh evaluation at the parameters left behind."""
+    obs, actions, adv = _trpo_batch(n=4000, seed=3)
+    # constant advantages normalise to 0: no step lowers the surrogate, so TRPO rolls back
+    for accepted, advantages in ((True, adv), (False, torch.ones_like(adv))):
+        norm = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        torch.manual_seed(0)
+        policy = GaussianMLPPolicy(7, 3, (16, 16))
+        before = torch.nn.utils.parameters_to_vector(policy.parameters()).detach().clone()
+        with torch.no_grad():
+            old_mean, old_log_std = policy(obs)
+            old_logp = gaussian_log_prob(actions, old_mean, old_log_std)
+        stats = trpo_update(policy, obs, actions, advantages, TRPOConfig(**route))
+        with torch.no_grad():
+            mean, log_std = policy(obs)
+            kl = float(gaussian_kl(old_mean, old_log_std, mean, log_std).mean())
+            loss = float(-(torch.exp(gaussian_log_prob(actions, mean, log_std) - old_logp) * norm).mean())
+        assert stats.mean_kl == pytest.approx(kl, rel=1e-4, abs=1e-9)
+        assert stats.loss_after == pytest.approx(loss, rel=1e-4, abs=1e-9)
+        assert stats.linesearch_success == accepted
+        if accepted:
+            assert 0 < stats.mean_kl <= TRPOConfig().max_kl and stats.linesearch_steps < TRPOConfig().max_backtracks
+        else:
+            assert stats.mean_kl == 0.0 and stats.linesearch_steps == TRPOConfig().max_backtracks
+            assert torch.equal(torch.nn.utils.parameters_to_vector(policy.parameters()), before)

@@ -31,7 +31,7 @@ from typing import Callable
 import torch
 from torch import nn
 
-from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
+from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl, gaussian_log_prob
 
 _POOLS: dict[int, ThreadPoolExecutor] = {}
 
@@ -60,12 +60,17 @@ class ChunkedBatch:
         if not all(isinstance(m, nn.Tanh) for m in hidden) or len(hidden) != len(self.linears) - 1:
             raise ValueError("the chunked Fisher-vector product needs a tanh MLP (Linear, Tanh, ..., Linear)")
 
-        def old(i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-            with torch.no_grad():
-                mean, log_std = self._forward(i)
-                return mean, log_std, self.policy.log_prob(self.obs[i], self.actions[i])
+        self.weights = [m.weight.detach() for m in self.linears]
+        self.biases = [m.bias.detach() for m in self.linears]
 
-        self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(old)))
+        def old(i: int) -> tuple:
+            with torch.no_grad():
+                hs, slopes = self._activations(i)
+                mean = torch.addmm(self.biases[-1], hs[-1], self.weights[-1].T)  # = the last nn.Linear
+                log_std = self.policy.log_std.expand_as(mean)
+                return (hs, slopes), mean, log_std, gaussian_log_prob(self.actions[i], mean, log_std)
+
+        self.cache, self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(old)))
 
     # ------------------------------------------------------------------ helpers
     def map(self, fn: Callable[[int], object]) -> list:
@@ -75,13 +80,20 @@ class ChunkedBatch:
     def _forward(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
         return self.policy(self.obs[i])
 
+    def _activations(self, i: int) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+        """Chunk i's inputs and hidden activations at the old parameters, and tanh's slopes
+        there: what the Fisher-vector product reuses. The same operations as ``mean_net``
+        (``nn.Linear`` is ``addmm`` on 2-D inputs), so the same bits."""
+        h, hs, slopes = self.obs[i], [self.obs[i]], []
+        for w, b in zip(self.weights[:-1], self.biases[:-1]):
+            h = torch.tanh(torch.addmm(b, h, w.T))
+            hs.append(h)
+            slopes.append(1 - h * h)
+        return hs, slopes
+
     def _surrogate_sum(self, i: int) -> torch.Tensor:
         ratio = torch.exp(self.policy.log_prob(self.obs[i], self.actions[i]) - self.old_logp[i])
         return -(ratio * self.adv[i]).sum()
-
-    def _kl_sum(self, i: int) -> torch.Tensor:
-        mean, log_std = self._forward(i)
-        return gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std).sum()
 
     # ------------------------------------------------------------------ TRPO's quantities
     def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
@@ -102,7 +114,10 @@ class ChunkedBatch:
         """Surrogate loss and mean KL(old || current) without gradients (the line search)."""
         def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
             with torch.no_grad():  # grad mode is per thread: set it in the worker
-                return self._surrogate_sum(i), self._kl_sum(i)
+                mean, log_std = self._forward(i)  # one forward for both sums
+                ratio = torch.exp(gaussian_log_prob(self.actions[i], mean, log_std) - self.old_logp[i])
+                kl = gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
+                return -(ratio * self.adv[i]).sum(), kl.sum()
 
         parts = self.map(part)
         loss, kl = parts[0]
@@ -111,25 +126,15 @@ class ChunkedBatch:
         return float(loss) / self.n, float(kl) / self.n
 
     def fisher_product(self, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
-        """F v at the current parameters (call before changing them): the closed form above."""
-        weights = [m.weight.detach() for m in self.linears]
-        biases = [m.bias.detach() for m in self.linears]
-        shapes = [(w.shape, b.shape) for w, b in zip(weights, biases)]
+        """F v at the old parameters, those the batch was built at: the closed form above, on
+        the activations computed then."""
+        weights, cache = self.weights, self.cache
+        shapes = [(w.shape, b.shape) for w, b in zip(weights, self.biases)]
         sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
         n_mean = sum(sizes)
         learn_std = self.policy.log_std.requires_grad
         scale = torch.exp(-2 * self.policy.log_std.detach()) / self.n
 
-        def activations(i: int) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
-            h, hs, slopes = self.obs[i], [self.obs[i]], []
-            with torch.no_grad():
-                for w, b in zip(weights[:-1], biases[:-1]):
-                    h = torch.tanh(torch.addmm(b, h, w.T))
-                    hs.append(h)
-                    slopes.append(1 - h * h)
-            return hs, slopes
-
-        cache = self.map(activations)
         if self.products == "numpy":
             return self._numpy_product(weights, shapes, cache, scale, learn_std, damping)
 

@@ -20,7 +20,7 @@ from goalgan_core.config import TRPOConfig
 from goalgan_core.learner import exact
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.chunked import ChunkedBatch
-from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl
+from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl, gaussian_log_prob
 from goalgan_core.threads import one_blas_thread
 
 
@@ -89,18 +89,16 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
     def surrogate() -> torch.Tensor:
         return -(torch.exp(policy.log_prob(obs, actions) - old_logp) * adv).mean()
 
-    def mean_kl() -> torch.Tensor:
-        mean, log_std = policy(obs)
-        return gaussian_kl(old_mean, old_log_std, mean, log_std).mean()
-
     loss = surrogate()
     g = flat_grad(loss, params)
     fisher_vector_product = gaussian_fisher_product(policy, obs, cfg.cg_damping)
 
     def evaluate(x: torch.Tensor) -> tuple[float, float]:
         vector_to_parameters(x, params)
-        with torch.no_grad():
-            return float(surrogate()), float(mean_kl())
+        with torch.no_grad():  # one forward for both: the same operations as surrogate()
+            mean, log_std = policy(obs)
+            ratio = torch.exp(gaussian_log_prob(actions, mean, log_std) - old_logp)
+            return float(-(ratio * adv).mean()), float(gaussian_kl(old_mean, old_log_std, mean, log_std).mean())
 
     return _trust_region_step(params, float(loss.detach()), g, fisher_vector_product, evaluate, cfg)
 
@@ -129,8 +127,15 @@ def _trust_region_step(params: list[torch.Tensor], loss: float, g: torch.Tensor,
     shs = direction @ fisher_vector_product(direction)
     step = exact.sqrt(2 * cfg.max_kl / (shs + 1e-8)) * direction  # torch.sqrt's bits depend on the CPU
     x0 = parameters_to_vector(params).detach()
-    x, ok, n = backtracking_line_search(evaluate, x0, step, loss, cfg.max_kl, cfg.backtrack_ratio,
+    tried: dict = {}
+
+    def remembered(x: torch.Tensor) -> tuple[float, float]:
+        tried["x"], tried["value"] = x, evaluate(x)
+        return tried["value"]
+
+    x, ok, n = backtracking_line_search(remembered, x0, step, loss, cfg.max_kl, cfg.backtrack_ratio,
                                         cfg.max_backtracks)
+    # an accepted step was the search's last evaluation; a rollback to x0 is evaluated here
+    loss_after, kl_after = tried["value"] if tried.get("x") is x else evaluate(x)
     vector_to_parameters(x, params)
-    loss_after, kl_after = evaluate(x)
     return TRPOStats(loss, loss_after, kl_after, ok, n)
