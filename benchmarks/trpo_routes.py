@@ -4,7 +4,9 @@
   (``torch.func.jvp`` and a backward pass); the point-mass runs of the archive used it.
 * ``chunked-torch``: 8192-row chunks with the hand-written Fisher-vector product, its matrix
   products on torch (MKL; under the pin its ``COMPATIBLE`` branch); the Ant runs of the archive.
-* ``chunked-numpy``: the same on numpy's OpenBLAS (``trpo.products = 'numpy'``), the default.
+* ``chunked-numpy``: the same on numpy's OpenBLAS (``trpo.products = 'numpy'``), the other passes
+  (old values, the surrogate's gradient, the line search) still on torch (``trpo.forward = 'torch'``);
+* ``chunked-numpy-forward``: those passes on numpy too (``trpo.forward = 'numpy'``), the default.
 
 Times outer iterations 1-2 (after iteration 0; the Ant Maze: iteration 1) of Goal GAN, code
 profile, quick scale, on the N-dim point mass (N = 4), the U-maze and the Ant Maze (no whole-batch
@@ -55,12 +57,13 @@ print(json.dumps({"seconds": seconds / steps, "trpo_s": trpo / steps, "numerics"
 """
 
 ROUTES = {"whole": {"trpo.chunk_rows": "0"},
-          "chunked-torch": {"trpo.chunk_rows": "8192", "trpo.products": "torch"},
-          "chunked-numpy": {"trpo.chunk_rows": "8192", "trpo.products": "numpy"}}
+          "chunked-torch": {"trpo.chunk_rows": "8192", "trpo.products": "torch", "trpo.forward": "torch"},
+          "chunked-numpy": {"trpo.chunk_rows": "8192", "trpo.products": "numpy", "trpo.forward": "torch"},
+          "chunked-numpy-forward": {"trpo.chunk_rows": "8192", "trpo.products": "numpy", "trpo.forward": "numpy"}}
 
-CASES = (("point-nd", 4, ("whole", "chunked-torch", "chunked-numpy")),
-         ("point-maze", 0, ("whole", "chunked-torch", "chunked-numpy")),
-         ("ant-maze", 0, ("chunked-torch", "chunked-numpy")))
+CASES = (("point-nd", 4, ("whole", "chunked-torch", "chunked-numpy", "chunked-numpy-forward")),
+         ("point-maze", 0, ("whole", "chunked-torch", "chunked-numpy", "chunked-numpy-forward")),
+         ("ant-maze", 0, ("chunked-torch", "chunked-numpy", "chunked-numpy-forward")))
 """(task, N-dim dimension or 0, routes; the first is the baseline: the archive's route there)."""
 
 
@@ -101,7 +104,7 @@ def main() -> None:
         for route in routes:
             ratio = "" if route == base else (f"; {case['over_' + base][route]}x {base}, TRPO "
                                               f"{case['trpo_over_' + base][route]}x")
-            print(f"  {route:14s} {case[route]['seconds']} s (TRPO {case[route]['trpo_s']}){ratio}", flush=True)
+            print(f"  {route:21s} {case[route]['seconds']} s (TRPO {case[route]['trpo_s']}){ratio}", flush=True)
     if not args.quick:
         Path(__file__).with_name("trpo_routes.json").write_text(json.dumps(result, indent=2) + "\n")
 

@@ -199,7 +199,14 @@ class TRPOConfig(Section):
     numerics pin fixes at ``Haswell``, which run at full speed on every AVX2 CPU; or 'torch', MKL,
     whose reproducible ``COMPATIBLE`` branch under the pin is about twice as slow on these skinny
     products (``benchmarks/blas_products.py``, docs/performance.md). The activations they reuse
-    come from torch either way. A route key: runs stored before it existed computed with 'torch'."""
+    come from ``forward``. A route key: runs stored before it existed computed with 'torch'."""
+    forward: str = knob("numpy", one_of("numpy", "torch"))
+    """Where the chunked route's other passes run (``chunk_rows`` > 0): the old policy's values
+    and the activations the Fisher-vector product reuses, the surrogate's gradient and the line
+    search's surrogate and KL. 'numpy': float32 on numpy (the gradient written out as J^T of the
+    loss's derivative in the mean, like the Fisher-vector product, and the log-std's closed
+    form); 'torch': torch's forward passes and autograd. A route key: runs stored before it
+    existed computed with 'torch'."""
 
 
 FIT_ALL_RULES = ("attempted", "attempted-goid-replay", "visited")
@@ -472,7 +479,7 @@ class RunConfig(Section):
     """Budget scale the config was built from (informational); 'none': no scale applied."""
 
 
-ROUTE_KEYS: dict[str, Any] = {"trpo.chunk_rows": 0, "trpo.products": "torch"}
+ROUTE_KEYS: dict[str, Any] = {"trpo.chunk_rows": 0, "trpo.products": "torch", "trpo.forward": "torch"}
 """Config keys that choose how a run computes, not what: the same mathematics with float32 sums
 in another order. A run keeps the value it started with when it resumes (``RunStore.create``)
 and is compared with its siblings regardless of them (``goalgan reproduce``'s spread), so a

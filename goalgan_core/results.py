@@ -191,7 +191,7 @@ class RunStore:
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
             if kept != given:  # a route key: the run goes on as it started
-                print(f"goalgan: {self.dir} resumes with its own route ({_first_difference(kept, given)})",
+                print(f"goalgan: {self.dir} resumes with its own route ({'; '.join(_differences(kept, given))})",
                       file=sys.stderr)
             _check_numerics(self.dir, latest_numerics(manifest))
             stored_object = manifest.get("task_object")
@@ -333,13 +333,17 @@ class RunStore:
         return sorted((self.dir / "checkpoints").glob("policy_iter_*.pt"))
 
 
-def _first_difference(a: dict, b: dict, prefix: str = "") -> str:
+def _first_difference(a: dict, b: dict) -> str:
+    return next(iter(_differences(a, b)), "")
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> list[str]:
+    """Every key where two nested config dicts differ, in key order, as 'key: stored .., given ..'."""
+    found = []
     for key in sorted(set(a) | set(b)):
         va, vb = a.get(key), b.get(key)
         if isinstance(va, dict) and isinstance(vb, dict):
-            found = _first_difference(va, vb, f"{prefix}{key}.")
-            if found:
-                return found
+            found += _differences(va, vb, f"{prefix}{key}.")
         elif va != vb:
-            return f"{prefix}{key}: stored {va!r}, given {vb!r}"
-    return ""
+            found.append(f"{prefix}{key}: stored {va!r}, given {vb!r}")
+    return found

@@ -103,9 +103,10 @@ def test_both_fisher_products_are_the_hessian_of_the_mean_kl(learn_std):
     expected = _mean_kl_hessian(policy, obs) @ v + 0.1 * v
     whole = gaussian_fisher_product(policy, obs, 0.1)(v)
     torch.testing.assert_close(whole, expected, rtol=1e-4, atol=1e-5)
-    for products in ("torch", "numpy"):  # the same passes on torch's BLAS and on numpy's
+    for products, forward in [("torch", "torch"), ("numpy", "torch"), ("torch", "numpy"), ("numpy", "numpy")]:
+        # the same passes on torch's BLAS and on numpy's, on activations from either
         chunked = ChunkedBatch(policy, obs, actions, adv, chunk_rows=256, threads=2,
-                               products=products).fisher_product(0.1)(v)
+                               products=products, forward=forward).fisher_product(0.1)(v)
         assert chunked.dtype == torch.float32 and chunked.shape == v.shape
         torch.testing.assert_close(chunked, expected, rtol=1e-4, atol=1e-5)
         torch.testing.assert_close(chunked, whole, rtol=1e-5, atol=1e-6)
@@ -168,15 +169,15 @@ def _trpo_batch(n=3000, seed=0):
     return obs, actions, adv
 
 
-@pytest.mark.parametrize("products", ["torch", "numpy"])
-def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch(products):
+@pytest.mark.parametrize("products,forward", [("torch", "torch"), ("numpy", "torch"), ("numpy", "numpy")])
+def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_whole_batch(products, forward):
     obs, actions, adv = _trpo_batch(n=5000)
     results = {}
     for name, chunk_rows, threads in [("whole", 0, 1), ("one", 1024, 1), ("two", 1024, 2), ("three", 1024, 3)]:
         torch.manual_seed(0)
         policy = GaussianMLPPolicy(7, 3, (16, 16))
-        stats = trpo_update(policy, obs, actions, adv, TRPOConfig(chunk_rows=chunk_rows, products=products),
-                            threads=threads)
+        cfg = TRPOConfig(chunk_rows=chunk_rows, products=products, forward=forward)
+        stats = trpo_update(policy, obs, actions, adv, cfg, threads=threads)
         results[name] = (torch.nn.utils.parameters_to_vector(policy.parameters()).detach().numpy(), stats)
     for name in ("two", "three"):  # bit-identical: fixed chunks, partial sums added in chunk order
         np.testing.assert_array_equal(results[name][0], results["one"][0])
@@ -185,8 +186,9 @@ def test_chunked_trpo_gives_the_same_step_at_any_thread_count_and_matches_the_wh
     assert results["one"][1].linesearch_success and results["one"][1].mean_kl <= TRPOConfig().max_kl
 
 
-@pytest.mark.parametrize("route", [{"chunk_rows": 0}, {"chunk_rows": 1024, "products": "torch"},
-                                   {"chunk_rows": 1024, "products": "numpy"}])
+@pytest.mark.parametrize("route", [{"chunk_rows": 0}, {"chunk_rows": 1024, "products": "torch", "forward": "torch"},
+                                   {"chunk_rows": 1024, "products": "numpy", "forward": "torch"},
+                                   {"chunk_rows": 1024, "products": "numpy", "forward": "numpy"}])
 def test_trpo_stats_are_the_loss_and_kl_at_the_parameters_it_leaves(route):
     """An accepted step reports the line search's own evaluation, a rollback the old
     parameters' (KL exactly 0): both equal a fresh evaluation at the parameters left behind."""
@@ -213,3 +215,28 @@ def test_trpo_stats_are_the_loss_and_kl_at_the_parameters_it_leaves(route):
         else:
             assert stats.mean_kl == 0.0 and stats.linesearch_steps == TRPOConfig().max_backtracks
             assert torch.equal(torch.nn.utils.parameters_to_vector(policy.parameters()), before)
+
+
+@pytest.mark.parametrize("learn_std", [True, False])
+def test_numpy_passes_give_torchs_loss_gradient_and_kl(learn_std):
+    """``trpo.forward = 'numpy'`` writes the surrogate's gradient out (J^T of d loss / d mean
+    and the log-std's closed form) and runs the line search's passes in numpy: against torch's
+    forward passes and autograd on the same batch, at the old parameters and at moved ones."""
+    from goalgan_core.learner.chunked import ChunkedBatch
+
+    torch.manual_seed(0)
+    policy = GaussianMLPPolicy(7, 3, (16, 16), init_std=0.7, learn_std=learn_std)
+    obs, actions, adv = _trpo_batch(n=3000, seed=5)
+    params = policy.trainable_parameters()
+    on = {forward: ChunkedBatch(policy, obs, actions, adv, chunk_rows=1024, threads=2, forward=forward)
+          for forward in ("torch", "numpy")}
+    (loss_t, grad_t), (loss_n, grad_n) = (on[f].loss_and_grad(params) for f in ("torch", "numpy"))
+    assert grad_n.dtype == torch.float32 and grad_n.shape == grad_t.shape
+    assert loss_n == pytest.approx(loss_t, rel=1e-5, abs=1e-7)
+    torch.testing.assert_close(grad_n, grad_t, rtol=1e-4, atol=1e-6)
+    assert on["numpy"].loss_and_kl() == pytest.approx(on["torch"].loss_and_kl(), rel=1e-5, abs=1e-7)
+    moved = torch.nn.utils.parameters_to_vector(params).detach() + 0.05 * torch.randn(grad_t.shape)
+    torch.nn.utils.vector_to_parameters(moved, params)
+    (loss_t, kl_t), (loss_n, kl_n) = on["torch"].loss_and_kl(), on["numpy"].loss_and_kl()
+    assert kl_t > 1e-4 and kl_n == pytest.approx(kl_t, rel=1e-4)
+    assert loss_n == pytest.approx(loss_t, rel=1e-4, abs=1e-7)

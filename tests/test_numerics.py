@@ -100,11 +100,13 @@ def test_the_reference_runs_recompute_bit_for_bit_on_the_cpu_kinds_they_held_on(
     skip reasons): add the kind there once it holds, or find the kernel that differs."""
     root = repo_root() / "results"
     runs = reference_runs(root)
-    assert {r.relative_to(root / "reference").parts[2] for r in runs} == {"point-maze", "ant-maze", "point-nd-3"}
-    routes = {(c.trpo.chunk_rows, c.trpo.products) for c in (RunStore(r).read_config() for r in runs)}
+    assert ({r.relative_to(root / "reference").parts[2] for r in runs}
+            == {"point-maze", "ant-maze", "point-nd-3", "multi-path-maze"})
+    routes = {(c.trpo.chunk_rows, c.trpo.products, c.trpo.forward) for c in (RunStore(r).read_config() for r in runs)}
     default = TRPOConfig()
-    assert (default.chunk_rows, default.products) in routes  # what new runs compute is checked too
-    assert {(0, "torch"), (8192, "torch")} <= routes  # and the archive's routes
+    assert (default.chunk_rows, default.products, default.forward) in routes  # what new runs compute is checked too
+    # and the archive's routes and those of the runs under way
+    assert {(0, "torch", "torch"), (8192, "torch", "torch"), (8192, "numpy", "torch")} <= routes
     verdicts = [reproduce(run, tmp_path / run.parts[-3]) for run in runs]
     assert all(v.same_numerics for v in verdicts), [str(v) for v in verdicts]
     kind = numerics.cpu_kind()

@@ -123,13 +123,15 @@ def test_a_config_stored_before_a_route_key_existed_reads_as_the_route_it_was_co
     """config.json written before ``trpo.products`` existed was computed on torch's products, not
     on today's default; resumed by today's command it keeps them (``config.ROUTE_KEYS``)."""
     cfg = build_config("point-nd", dim=2, scale="smoke")
-    assert cfg.trpo.products == "numpy"
+    assert cfg.trpo.products == cfg.trpo.forward == "numpy"
     store = RunStore(tmp_path / "run")
     store.create(cfg, resume=False)
     manifest = json.loads((tmp_path / "run" / "config.json").read_text())
-    del manifest["config"]["trpo"]["products"]
+    del manifest["config"]["trpo"]["products"], manifest["config"]["trpo"]["forward"]
     (tmp_path / "run" / "config.json").write_text(json.dumps(manifest))
-    assert store.read_config().trpo.products == "torch"
+    assert store.read_config().trpo.products == store.read_config().trpo.forward == "torch"
     stored, _ = RunStore(tmp_path / "run").create(cfg, resume=True)
-    assert stored.trpo.products == "torch"
-    assert "resumes with its own route (trpo.products: stored 'torch', given 'numpy')" in capsys.readouterr().err
+    assert stored.trpo.products == stored.trpo.forward == "torch"
+    err = capsys.readouterr().err
+    assert ("resumes with its own route (trpo.forward: stored 'torch', given 'numpy'; "
+            "trpo.products: stored 'torch', given 'numpy')") in err

@@ -16,18 +16,27 @@ largest cost of an outer iteration after the physics, and torch ran them on one 
 
 * the products of that Fisher-vector product can run on numpy's OpenBLAS (``trpo.products =
   'numpy'``, the default), which under the numerics pin is about twice as fast on these skinny
-  products as torch's MKL in its reproducible branch (``benchmarks/blas_products.py``).
+  products as torch's MKL in its reproducible branch (``benchmarks/blas_products.py``);
+* the other passes (the old policy's values and the activations the product reuses, the
+  surrogate's gradient, the line search) can run on numpy too (``trpo.forward = 'numpy'``, the
+  default). The surrogate's gradient is taken where TRPO takes it, at the batch's own parameters,
+  where the likelihood ratio is 1: d loss / d mean = -(A / N) (a - mu) / sigma^2 goes back
+  through the same J^T pass as the Fisher-vector product's, and the log-std's part is
+  -(1/N) sum A ((a - mu)^2 / sigma^2 - 1).
 
-The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) and between the two
-products in the last bits of float32 sums, so a run records which route it used
-(``config.ROUTE_KEYS``).
+The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) and between the routes in
+the last bits of float32 sums, so a run records which route it used (``config.ROUTE_KEYS``).
+Each forward pass is computed once: the batch's old values and the product's activations come
+from one pass, and the line search's surrogate and KL from one pass per step.
 """
 
 from __future__ import annotations
 
+import math
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -47,10 +56,12 @@ class ChunkedBatch:
     """A TRPO batch (inputs, actions, normalised advantages) split into fixed row chunks."""
 
     def __init__(self, policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
-                 advantages: torch.Tensor, chunk_rows: int, threads: int, products: str = "torch") -> None:
-        if products not in ("torch", "numpy"):
-            raise ValueError(f"products must be 'torch' or 'numpy', got {products!r}")
-        self.policy, self.n, self.products = policy, obs.shape[0], products
+                 advantages: torch.Tensor, chunk_rows: int, threads: int, products: str = "torch",
+                 forward: str = "torch") -> None:
+        for name, value in (("products", products), ("forward", forward)):
+            if value not in ("torch", "numpy"):
+                raise ValueError(f"{name} must be 'torch' or 'numpy', got {value!r}")
+        self.policy, self.n, self.products, self.forward = policy, obs.shape[0], products, forward
         self.pool = thread_pool(max(1, threads))
         self.obs = torch.split(obs, chunk_rows)
         self.actions = torch.split(actions, chunk_rows)
@@ -63,12 +74,21 @@ class ChunkedBatch:
         self.weights = [m.weight.detach() for m in self.linears]
         self.biases = [m.bias.detach() for m in self.linears]
 
-        def old(i: int) -> tuple:
-            with torch.no_grad():
-                hs, slopes = self._activations(i)
-                mean = torch.addmm(self.biases[-1], hs[-1], self.weights[-1].T)  # = the last nn.Linear
-                log_std = self.policy.log_std.expand_as(mean)
-                return (hs, slopes), mean, log_std, gaussian_log_prob(self.actions[i], mean, log_std)
+        if forward == "numpy":
+            self.np_obs, self.np_actions, self.np_adv = ([x.numpy() for x in xs] for xs in (self.obs, self.actions, self.adv))
+            ws, bs = [w.numpy() for w in self.weights], [b.numpy() for b in self.biases]
+            log_std = self.policy.log_std.detach().numpy()
+
+            def old(i: int) -> tuple:
+                mean, cache = self._numpy_forward(i, ws, bs, keep=True)
+                return cache, mean, log_std, _np_log_prob(self.np_actions[i], mean, log_std)
+        else:
+            def old(i: int) -> tuple:
+                with torch.no_grad():
+                    hs, slopes = self._activations(i)
+                    mean = torch.addmm(self.biases[-1], hs[-1], self.weights[-1].T)  # = the last nn.Linear
+                    log_std = self.policy.log_std.expand_as(mean)
+                    return (hs, slopes), mean, log_std, gaussian_log_prob(self.actions[i], mean, log_std)
 
         self.cache, self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(old)))
 
@@ -91,13 +111,33 @@ class ChunkedBatch:
             slopes.append(1 - h * h)
         return hs, slopes
 
+    def _numpy_forward(self, i: int, ws: list[np.ndarray], bs: list[np.ndarray],
+                       keep: bool) -> tuple[np.ndarray, tuple[list[np.ndarray], list[np.ndarray]]]:
+        """Chunk i through the tanh MLP in numpy float32 at weights ws and biases bs: the mean,
+        and (keep) the inputs, hidden activations and tanh's slopes that the J^T passes reuse."""
+        h = self.np_obs[i]
+        hs, slopes = [h], []
+        for w, b in zip(ws[:-1], bs[:-1]):
+            z = h @ w.T
+            z += b
+            h = np.tanh(z, out=z)
+            if keep:
+                hs.append(h)
+                slopes.append(1 - h * h)
+        mean = h @ ws[-1].T
+        mean += bs[-1]
+        return mean, (hs, slopes)
+
     def _surrogate_sum(self, i: int) -> torch.Tensor:
         ratio = torch.exp(self.policy.log_prob(self.obs[i], self.actions[i]) - self.old_logp[i])
         return -(ratio * self.adv[i]).sum()
 
     # ------------------------------------------------------------------ TRPO's quantities
     def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
-        """Surrogate loss -mean(ratio * A) and its gradient at the current parameters."""
+        """Surrogate loss -mean(ratio * A) and its gradient: on torch at the current parameters,
+        on numpy (``forward``) at the batch's own, where TRPO takes it."""
+        if self.forward == "numpy":
+            return self._numpy_loss_and_grad()
 
         def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
             loss = self._surrogate_sum(i) / self.n
@@ -110,8 +150,40 @@ class ChunkedBatch:
             loss, grad = loss + other_loss, grad + other_grad
         return float(loss), grad
 
+    def _numpy_loss_and_grad(self) -> tuple[float, torch.Tensor]:
+        """``loss_and_grad`` on numpy at the batch's parameters: ratio 1, the gradient in the
+        mean through J^T, the log-std's in closed form (module docstring)."""
+        ws = [w.numpy() for w in self.weights]
+        log_std = self.policy.log_std.detach().numpy()
+        inv_std = np.exp(-log_std)
+        learn_std = self.policy.log_std.requires_grad
+
+        def part(i: int) -> list[np.ndarray]:
+            hs, slopes = self.cache[i]
+            z = (self.np_actions[i] - self.old_mean[i]) * inv_std
+            weight = self.np_adv[i][:, None] / -self.n  # -(A / N)
+            out = [-self.np_adv[i].sum() / self.n, *_backward(weight * z * inv_std, hs, slopes, ws)]
+            return out + [(weight * (z * z - 1)).sum(0)] if learn_std else out
+
+        loss, *grads = _in_chunk_order(self.map(part))
+        return float(loss), torch.from_numpy(np.concatenate([g.reshape(-1) for g in grads]))
+
     def loss_and_kl(self) -> tuple[float, float]:
         """Surrogate loss and mean KL(old || current) without gradients (the line search)."""
+        if self.forward == "numpy":
+            ws = [m.weight.detach().numpy() for m in self.linears]
+            bs = [m.bias.detach().numpy() for m in self.linears]
+            log_std = self.policy.log_std.detach().numpy()
+
+            def numpy_part(i: int) -> tuple[np.ndarray, np.ndarray]:
+                mean, _ = self._numpy_forward(i, ws, bs, keep=False)  # one forward for both sums
+                ratio = np.exp(_np_log_prob(self.np_actions[i], mean, log_std) - self.old_logp[i])
+                kl = _np_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
+                return -(ratio * self.np_adv[i]).sum(), kl.sum()
+
+            loss, kl = _in_chunk_order(self.map(numpy_part))
+            return float(loss) / self.n, float(kl) / self.n
+
         def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
             with torch.no_grad():  # grad mode is per thread: set it in the worker
                 mean, log_std = self._forward(i)  # one forward for both sums
@@ -137,6 +209,9 @@ class ChunkedBatch:
 
         if self.products == "numpy":
             return self._numpy_product(weights, shapes, cache, scale, learn_std, damping)
+
+        if self.forward == "numpy":  # torch views of numpy's activations
+            cache = [([torch.from_numpy(h) for h in hs], [torch.from_numpy(d) for d in slopes]) for hs, slopes in cache]
 
         def chunk_product(i: int, tangents: list[tuple[torch.Tensor, torch.Tensor]]) -> list[torch.Tensor]:
             hs, slopes = cache[i]
@@ -166,13 +241,11 @@ class ChunkedBatch:
     def _numpy_product(self, weights: list[torch.Tensor], shapes: list, cache: list, scale: torch.Tensor,
                        learn_std: bool, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
         """``fisher_product`` with its matrix products on numpy's BLAS (``trpo.products =
-        'numpy'``): the same passes over the same torch activations (views, not copies), the
+        'numpy'``): the same passes over the same activations (views, not copies), the
         products through OpenBLAS at one thread (``threads.one_blas_thread`` holds it there
         while a run runs), the partial sums added in chunk order."""
-        import numpy as np
-
         ws = [w.numpy() for w in weights]
-        acts = [([h.numpy() for h in hs], [d.numpy() for d in slopes]) for hs, slopes in cache]
+        acts = [([_numpy(h) for h in hs], [_numpy(d) for d in slopes]) for hs, slopes in cache]
         sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
         n_mean, inv_var = sum(sizes), scale.numpy()
 
@@ -185,13 +258,7 @@ class ChunkedBatch:
                 if jv is not None:
                     z += jv @ ws[layer].T
                 jv = z * slopes[layer] if layer < len(slopes) else z
-            g = jv * inv_var  # diag(1/sigma^2) / N
-            out = []
-            for layer in reversed(range(len(ws))):  # backward: J^T g
-                out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
-                if layer > 0:
-                    g = (g @ ws[layer]) * slopes[layer - 1]
-            return out[::-1]
+            return _backward(jv * inv_var, hs, slopes, ws)  # diag(1/sigma^2) / N, then J^T
 
         def product(v: torch.Tensor) -> torch.Tensor:
             parts = np.split(v[:n_mean].detach().numpy(), np.cumsum(sizes)[:-1])
@@ -217,3 +284,30 @@ def _with_log_std(mean_part: torch.Tensor, v: torch.Tensor, n_mean: int, learn_s
     """F v from its mean parameters' part: the log-std's block is 2 I; plus the damping."""
     pieces = [mean_part, 2.0 * v[n_mean:]] if learn_std else [mean_part]
     return torch.cat(pieces) + damping * v
+
+
+def _backward(g: np.ndarray, hs: list[np.ndarray], slopes: list[np.ndarray], ws: list[np.ndarray]) -> list[np.ndarray]:
+    """J^T g for one chunk (g: a derivative in the mean per row): each layer's weight and bias
+    parts, in the parameters' order (W_1, b_1, ..., W_L, b_L)."""
+    out = []
+    for layer in reversed(range(len(ws))):
+        out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
+        if layer > 0:
+            g = (g @ ws[layer]) * slopes[layer - 1]
+    return out[::-1]
+
+
+def _numpy(x) -> np.ndarray:
+    return x if isinstance(x, np.ndarray) else x.numpy()
+
+
+def _np_log_prob(actions: np.ndarray, mean: np.ndarray, log_std: np.ndarray) -> np.ndarray:
+    """``policy.gaussian_log_prob`` in numpy float32."""
+    z = (actions - mean) / np.exp(log_std)
+    return (-0.5 * z * z - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+
+
+def _np_kl(mean0: np.ndarray, log_std0: np.ndarray, mean1: np.ndarray, log_std1: np.ndarray) -> np.ndarray:
+    """``policy.gaussian_kl`` in numpy float32: KL(N0 || N1) per row."""
+    var0, var1 = np.exp(2 * log_std0), np.exp(2 * log_std1)
+    return (log_std1 - log_std0 + (var0 + (mean0 - mean1) ** 2) / (2 * var1) - 0.5).sum(-1)

@@ -105,17 +105,18 @@ def trpo_update(policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Ten
 
 def _chunked_update(policy: GaussianMLPPolicy, params: list[torch.Tensor], obs: torch.Tensor,
                     actions: torch.Tensor, adv: torch.Tensor, cfg: TRPOConfig, threads: int) -> TRPOStats:
-    """The same step as ``trpo_update`` with the batch's passes chunked and threaded. numpy's
-    products (``cfg.products``) run with its BLAS at one thread, whoever calls: OpenBLAS's own
-    threads would make their bits depend on the machine's cores."""
-    batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads, cfg.products)
-    loss, g = batch.loss_and_grad(params)
+    """The same step as ``trpo_update`` with the batch's passes chunked and threaded. What runs
+    on numpy (``cfg.products``, ``cfg.forward``) runs with its BLAS at one thread, whoever calls:
+    OpenBLAS's own threads would make their bits depend on the machine's cores."""
+    on_numpy = "numpy" in (cfg.products, cfg.forward)
+    with one_blas_thread() if on_numpy else contextlib.nullcontext():
+        batch = ChunkedBatch(policy, obs, actions, adv, cfg.chunk_rows, threads, cfg.products, cfg.forward)
+        loss, g = batch.loss_and_grad(params)
 
-    def evaluate(x: torch.Tensor) -> tuple[float, float]:
-        vector_to_parameters(x, params)
-        return batch.loss_and_kl()
+        def evaluate(x: torch.Tensor) -> tuple[float, float]:
+            vector_to_parameters(x, params)
+            return batch.loss_and_kl()
 
-    with one_blas_thread() if cfg.products == "numpy" else contextlib.nullcontext():
         return _trust_region_step(params, loss, g, batch.fisher_product(cfg.cg_damping), evaluate, cfg)
 
 
