@@ -77,7 +77,7 @@ class ChunkedBatch:
         if forward == "numpy":
             self.np_obs, self.np_actions, self.np_adv = ([x.numpy() for x in xs] for xs in (self.obs, self.actions, self.adv))
             ws, bs = [w.numpy() for w in self.weights], [b.numpy() for b in self.biases]
-            log_std = self.policy.log_std.detach().numpy()
+            log_std = self.policy.log_std.detach().numpy().copy()  # the old one, whatever the step does
 
             def old(i: int) -> tuple:
                 mean, cache = self._numpy_forward(i, ws, bs, keep=True)
