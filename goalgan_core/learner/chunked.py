@@ -144,10 +144,7 @@ class ChunkedBatch:
             grads = torch.autograd.grad(loss, params)
             return loss.detach(), torch.cat([g.reshape(-1) for g in grads])
 
-        parts = self.map(part)
-        loss, grad = parts[0]
-        for other_loss, other_grad in parts[1:]:
-            loss, grad = loss + other_loss, grad + other_grad
+        loss, grad = _in_chunk_order(self.map(part))
         return float(loss), grad
 
     def _numpy_loss_and_grad(self) -> tuple[float, torch.Tensor]:
@@ -175,26 +172,20 @@ class ChunkedBatch:
             bs = [m.bias.detach().numpy() for m in self.linears]
             log_std = self.policy.log_std.detach().numpy()
 
-            def numpy_part(i: int) -> tuple[np.ndarray, np.ndarray]:
+            def part(i: int) -> tuple[np.ndarray, np.ndarray]:
                 mean, _ = self._numpy_forward(i, ws, bs, keep=False)  # one forward for both sums
                 ratio = np.exp(_np_log_prob(self.np_actions[i], mean, log_std) - self.old_logp[i])
                 kl = _np_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
                 return -(ratio * self.np_adv[i]).sum(), kl.sum()
+        else:
+            def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
+                with torch.no_grad():  # grad mode is per thread: set it in the worker
+                    mean, log_std = self._forward(i)  # one forward for both sums
+                    ratio = torch.exp(gaussian_log_prob(self.actions[i], mean, log_std) - self.old_logp[i])
+                    kl = gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
+                    return -(ratio * self.adv[i]).sum(), kl.sum()
 
-            loss, kl = _in_chunk_order(self.map(numpy_part))
-            return float(loss) / self.n, float(kl) / self.n
-
-        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
-            with torch.no_grad():  # grad mode is per thread: set it in the worker
-                mean, log_std = self._forward(i)  # one forward for both sums
-                ratio = torch.exp(gaussian_log_prob(self.actions[i], mean, log_std) - self.old_logp[i])
-                kl = gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
-                return -(ratio * self.adv[i]).sum(), kl.sum()
-
-        parts = self.map(part)
-        loss, kl = parts[0]
-        for other_loss, other_kl in parts[1:]:
-            loss, kl = loss + other_loss, kl + other_kl
+        loss, kl = _in_chunk_order(self.map(part))
         return float(loss) / self.n, float(kl) / self.n
 
     def fisher_product(self, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
