@@ -23,7 +23,7 @@ then measures two floors on the same threads:
 * ``raw_rollout_s``: 128 open-loop ants with random controls (the untrained policy's control
   distribution) for as many env steps as the iteration took, in 500-step episodes.
 
-Run: ``python benchmarks/ant_iteration.py [--env ant-maze|free-ant] [--quick]``; writes
+Run: ``python benchmarks/ant_iteration.py [--env ant-maze|free-ant] [--quick] [--set KEY=VALUE]``; writes
 benchmarks/ant_iteration_<env>.json (not with --quick, which only checks that it runs).
 Only public names are patched, so the same script times an older checkout
 (``PYTHONPATH=/path/to/checkout``).
@@ -195,10 +195,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="ant-maze", choices=("ant-maze", "free-ant"))
     parser.add_argument("--quick", action="store_true", help="smoke budget (a check that it runs)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a config override, as goalgan run's --set (e.g. trpo.forward=torch: "
+                             "time another route in the same stretch of runs)")
     args = parser.parse_args()
+    overrides = dict(item.split("=", 1) for item in args.set)
     pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     cfg = build_config(env=args.env, method="goal-gan", seed=0, scale="smoke" if args.quick else "paper",
-                       profile="code")
+                       profile="code", overrides=overrides or None)
     exp = experiment.Experiment(cfg)
     exp.start()
     timers = Timers()
@@ -253,7 +257,7 @@ def main() -> None:
                           "replay_raw_rollout_s": all_s, "iteration_over_replay": total / all_s,
                           "physics_over_replay": phases["physics"] / all_s},
            "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
-           "machine": platform.platform(), "mujoco": mujoco.__version__}
+           "overrides": overrides, "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
         Path(__file__).with_name(f"ant_iteration_{args.env}.json").write_text(json.dumps(out, indent=2) + "\n")
 

@@ -33,6 +33,13 @@ def _check(cond: bool, message: str) -> None:
         raise ConfigError(message)
 
 
+def _check_p_modes(key: str, p_modes: tuple[float, ...]) -> None:
+    """SAGG-RIAC's and RIAC's three mode probabilities (region, uniform, low-level) are a
+    distribution."""
+    _check(len(p_modes) == 3 and all(p >= 0 for p in p_modes) and math.isclose(sum(p_modes), 1.0, abs_tol=1e-6),
+           f"{key}={p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
+
+
 @dataclass(frozen=True)
 class Rule:
     """What a field's value must satisfy, and the words that say so in its one-line error."""
@@ -352,9 +359,7 @@ class SaggRiacConfig(Section):
     """Also insert each episode's reached point y_f with top competence (supplement F.2)."""
 
     def check(self) -> None:
-        _check(len(self.p_modes) == 3 and all(p >= 0 for p in self.p_modes)
-               and math.isclose(sum(self.p_modes), 1.0, abs_tol=1e-6),
-               f"sagg.p_modes={self.p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
+        _check_p_modes("sagg.p_modes", self.p_modes)
 
 
 @dataclass(frozen=True)
@@ -435,9 +440,7 @@ class TeacherConfig(Section):
     """MEGA: achieved goals added per outer iteration, drawn from the states the policy visited."""
 
     def check(self) -> None:
-        _check(len(self.riac_p_modes) == 3 and all(p >= 0 for p in self.riac_p_modes)
-               and math.isclose(sum(self.riac_p_modes), 1.0, abs_tol=1e-6),
-               f"teacher.riac_p_modes={self.riac_p_modes} must be three non-negative numbers summing to 1, e.g. 0.7,0.2,0.1")
+        _check_p_modes("teacher.riac_p_modes", self.riac_p_modes)
 
 
 @dataclass(frozen=True)
