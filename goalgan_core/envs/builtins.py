@@ -116,8 +116,8 @@ def register_envs() -> None:
         ant = BUILDERS[name] is _ant_task
         gymnasium.register(
             id=env_id,
-            entry_point="goalgan_core.envs.gym_env:GoalGANEnv",
-            vector_entry_point="goalgan_core.envs.gym_env:GoalGANVectorEnv",
+            entry_point="goalgan_core.gym_envs:GoalGANEnv",
+            vector_entry_point="goalgan_core.gym_envs:GoalGANVectorEnv",
             max_episode_steps=500 if ant else EnvConfig().horizon,
             kwargs={"name": name, **({"horizon": 500, "eval_horizon": 400} if ant else {})},
         )

@@ -119,7 +119,7 @@ class NumpyPolicy:
         """
         from dataclasses import replace
 
-        from goalgan_core.envs.gym_env import GoalGANEnv, GoalGANVectorEnv
+        from goalgan_core.gym_envs import GoalGANEnv, GoalGANVectorEnv
         from goalgan_core.tasks import make_task
 
         if self.config is None:

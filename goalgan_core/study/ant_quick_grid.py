@@ -16,8 +16,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, standing
-from goalgan_core.study.status import run_name
+from goalgan_core.study.grid import RunSpec, run_name, standing
 
 SCALE, PROFILE = "quick", "code"
 

@@ -19,9 +19,8 @@ import pandas as pd
 
 from goalgan_core.config import SCALES
 from goalgan_core.results import RunStore
-from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.grid import RunSpec, config_of, run_name
 from goalgan_core.study.results_tree import run_path, stored_iterations
-from goalgan_core.study.status import run_name
 
 
 def budget_table(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> pd.DataFrame:

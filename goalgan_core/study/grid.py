@@ -25,6 +25,11 @@ class RunSpec:
         return f"{self.env}-{self.dim}" if self.dim is not None else self.env
 
 
+def run_name(spec: RunSpec) -> str:
+    """'task/method/seed_s': a run as the status lines and tables name it."""
+    return f"{spec.task}/{spec.method}/seed_{spec.seed}"
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-9', '0,3,7', '4' or a mix ('0-2,5') -> sorted unique seeds."""
     seeds: set[int] = set()

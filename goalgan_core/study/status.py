@@ -8,19 +8,11 @@ A running run writes its last iteration and coverage to ``<run>/.progress.json``
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING, Optional
+from typing import Optional
 
 from goalgan_core.results import RunStore
-from goalgan_core.study.grid import RunSpec
+from goalgan_core.study.grid import RunSpec, run_name
 from goalgan_core.study.results_tree import run_path
-
-if TYPE_CHECKING:
-    from goalgan_core.study.sweep import SweepReport
-
-
-def run_name(spec: RunSpec) -> str:
-    """'task/method/seed_s'."""
-    return f"{spec.task}/{spec.method}/seed_{spec.seed}"
 
 
 def last_coverage(root: str, scale: str, profile: str, spec: RunSpec) -> str:
@@ -38,19 +30,18 @@ def run_progress(root: str, scale: str, profile: str, spec: RunSpec) -> Optional
         return None
 
 
-def status_line(report: SweepReport, running, busy, root: str, scale: str, profile: str,
+def status_line(done: int, failed: int, running, busy, root: str, scale: str, profile: str,
                 total: Optional[int] = None, eta_s: Optional[float] = None) -> str:
     """'3/12 done, 2 running, 1 waiting for a lock, 0 failed, about 25 min left | task/method/seed
-    itr 12/60 cov 0.41 | ...' (the time left: ``dry_run``'s projection of what is not done,
-    spread over the jobs)."""
+    itr 12/60 cov 0.41 | ...': ``done`` runs finished or skipped as finished, ``failed`` runs that
+    raised (the time left: ``dry_run``'s projection of what is not done, spread over the jobs)."""
     parts = []
     for spec in running:
         p = run_progress(root, scale, profile, spec)
         parts.append(f"{run_name(spec)} starting" if p is None else
                      f"{run_name(spec)} itr {p['iteration']}/{p['total']} cov {p['coverage']:.2f}")
-    done = len(report.done) + len(report.skipped)
     head = (f"{done}{'' if total is None else f'/{total}'} done, {len(parts)} running, {len(busy)} waiting for a lock, "
-            f"{len(report.failed)} failed" + ("" if eta_s is None else f", about {duration(eta_s)} left"))
+            f"{failed} failed" + ("" if eta_s is None else f", about {duration(eta_s)} left"))
     return " | ".join([head] + parts)
 
 

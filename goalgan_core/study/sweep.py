@@ -30,10 +30,10 @@ from typing import Callable, Optional, Sequence
 from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.study.budget import seconds_per_iteration
 from goalgan_core.study.executors import EXECUTORS, LocalExecutor, RayExecutor
-from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.grid import RunSpec, config_of, run_name
 from goalgan_core.study.locks import RunLock
 from goalgan_core.study.results_tree import finished, run_path, stored_iterations
-from goalgan_core.study.status import last_coverage, run_name, run_progress, status_line
+from goalgan_core.study.status import last_coverage, run_progress, status_line
 
 
 @dataclass
@@ -95,7 +95,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 done_now = {**done_at_start, **{s: p["iteration"] for s in running.values()
                                                 if (p := run_progress(root, scale, profile, s)) is not None}}
                 eta = sum(max(0, totals[s] - done_now[s]) * per_itr[s] for s in left) / min(jobs, max(1, len(left)))
-                log(status_line(report, running.values(), busy, root, scale, profile, len(specs), eta))
+                log(status_line(len(report.done) + len(report.skipped), len(report.failed), running.values(), busy,
+                                root, scale, profile, len(specs), eta))
                 last_line = time.time()
             if not running:
                 if busy:

@@ -5,6 +5,8 @@ Both follow the Gymnasium-Robotics ``GoalEnv`` contract: observations are dicts 
 last axis; a goal is set with ``reset(options={"goal": g})``; ``info["is_success"]`` reports
 success. The episode terminates on success (sparse reward 1) and is truncated at the horizon.
 Training does not go through these wrappers: the collector steps the batched task directly.
+They sit above the task registry (``tasks``), which builds the task that ``gymnasium.make``
+names; ``envs.builtins`` registers them by their entry points.
 """
 
 from __future__ import annotations
@@ -19,11 +21,10 @@ from gymnasium.vector.utils import batch_space
 
 from goalgan_core.config import EnvConfig
 from goalgan_core.envs.base import GoalTask
+from goalgan_core.tasks import make_task
 
 
 def _task_from_kwargs(task: GoalTask | None, kwargs: dict[str, Any]) -> GoalTask:
-    from goalgan_core.tasks import make_task  # the task registry, above envs: imported on use
-
     if task is not None:
         return task
     return make_task(EnvConfig(**kwargs))
