@@ -67,7 +67,7 @@ ANT_PANELS: dict[str, tuple[str, ...]] = {
 
 ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
     "smoke": ("goal-gan", "uniform"),
-    "quick": ("goal-gan", "uniform", "sagg-riac", "self-play", "gan-fit-all"),
+    "quick": ("goal-gan", "uniform", "uniform-l2", "sagg-riac", "self-play", "gan-fit-all"),
     "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
 }
 """The methods fig02 draws at each scale. At ``paper`` every method of the figure, as far as the
