@@ -195,6 +195,15 @@ class Experiment:
         return {"spec": spec, "weights": self.policy.state_dict(), "iteration": self.iteration}
 
 
+def _last_iteration_seconds(rows: list[dict[str, Any]]) -> float:
+    """The wall time of the last stored outer iteration (0 where fewer than one is stored): what a
+    ``deadline`` projects the next one to take."""
+    if len(rows) < 2 or rows[-1]["outer_iteration"] < 1:
+        return 0.0
+    a, b = rows[-2].get("wall_time_s"), rows[-1].get("wall_time_s")
+    return float(b - a) if a is not None and b is not None and pd.notna(a) and pd.notna(b) else 0.0
+
+
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
                    progress: bool = False, until_iteration: int | None = None, deadline: float | None = None,
                    on_iteration: Callable[[dict[str, Any]], None] | None = None,
@@ -242,7 +251,7 @@ def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progre
         if store is not None:
             _save_iteration(store, exp, rows, first=True)
     total = cfg.run.outer_iterations if until_iteration is None else min(until_iteration, cfg.run.outer_iterations)
-    last_duration = 0.0
+    last_duration = _last_iteration_seconds(rows)  # a resumed run's next iteration is projected from its last
     for callback in callbacks:
         if hasattr(callback, "on_start"):
             callback.on_start(rows)

@@ -257,3 +257,15 @@ def test_blas_is_held_at_one_thread_during_a_run_and_left_alone_on_import(smoke_
         after = max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas")
     assert seen and set(seen) == {1}
     assert after == 2
+
+
+def test_a_resumed_run_projects_its_next_iteration_from_its_last_stored_one():
+    """The deadline's projection of a resumed run: the wall time between its last two stored outer
+    iterations (by hand: 5.75 - 3.65 = 2.10 s); nothing to project from iteration 0 alone."""
+    from goalgan_core.experiment import _last_iteration_seconds
+
+    rows = [{"outer_iteration": 0, "wall_time_s": 0.03}, {"outer_iteration": 1, "wall_time_s": 3.65},
+            {"outer_iteration": 2, "wall_time_s": 5.75}]
+    assert _last_iteration_seconds(rows) == pytest.approx(2.10)
+    assert _last_iteration_seconds(rows[:1]) == 0.0
+    assert _last_iteration_seconds([*rows[:1], {"outer_iteration": 1, "wall_time_s": float("nan")}]) == 0.0

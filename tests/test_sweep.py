@@ -222,3 +222,14 @@ def test_progress_lines_count_runs_and_project_the_time_left(reference, tmp_path
     status = [line for line in lines if " running, " in line]
     assert status and all(line.split(" done,")[0] in ("2/4", "3/4") for line in status)
     assert all(re.search(r", about \d+ min left", line) for line in status)
+
+
+def test_a_sweep_starts_no_run_whose_next_iteration_would_end_after_the_deadline(tmp_path, monkeypatch):
+    """Projected at an hour an iteration, no run fits in the minute left: none is started (no run
+    directory is made), and every run is reported as stopped by the stop condition."""
+    import goalgan_core.study.sweep as sweep_module
+
+    monkeypatch.setattr(sweep_module, "seconds_per_iteration", lambda specs, *a: {s: 3600.0 for s in specs})
+    report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
+                       deadline=time.time() + 60)
+    assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))

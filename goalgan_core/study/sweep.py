@@ -51,7 +51,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
               until_iteration: Optional[int] = None, deadline: Optional[float] = None) -> SweepReport:
     """Run every spec not yet complete in ``out``; see the module docstring. ``threads``: per
     run (default: the cores / jobs locally, 1 on Ray). ``until_iteration`` and ``deadline`` are
-    each run's stop conditions (``run_experiment``); after the deadline no run is started."""
+    each run's stop conditions (``run_experiment``); no run is started whose next outer iteration,
+    at its projected seconds (``budget.projection``), would end after the deadline."""
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
     if jobs < 1:
@@ -68,7 +69,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     running: dict = {}
     busy: list[tuple[float, RunSpec]] = []
     last_line = 0.0
-    per_itr = seconds_per_iteration(specs, scale, profile, root) if progress else {}
+    per_itr = seconds_per_iteration(specs, scale, profile, root) if progress or deadline is not None else {}
     # iterations stored when the sweep starts: a waiting run's count changes only once it runs,
     # a running one's is read from its progress file
     done_at_start = ({s: max(0, stored_iterations(run_path(root, scale, profile, s))) for s in specs}
@@ -88,6 +89,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                     busy.append((time.time(), spec))  # another sweep runs it: look again later
                 elif _finished(path, totals[spec]):
                     report.skipped.append(spec)
+                elif deadline is not None and time.time() + _known(per_itr.get(spec)) > deadline:
+                    report.stopped.append(spec)  # its next iteration would not end in time: not started
                 else:
                     running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
@@ -126,6 +129,11 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     finally:
         pool.close()
     return report
+
+
+def _known(seconds: Optional[float]) -> float:
+    """A projected duration, 0 where there is none."""
+    return seconds if seconds is not None and seconds == seconds else 0.0
 
 
 def _finished(path: Path, total: int) -> bool:
