@@ -225,11 +225,13 @@ def test_progress_lines_count_runs_and_project_the_time_left(reference, tmp_path
 
 
 def test_a_sweep_starts_no_run_whose_next_iteration_would_end_after_the_deadline(tmp_path, monkeypatch):
-    """Projected at an hour an iteration, no run fits in the minute left: none is started (no run
-    directory is made), and every run is reported as stopped by the stop condition."""
+    """The first run, projected at an hour an iteration, does not fit in the minute left: it is not
+    started, and neither is any run after it, though they would fit (the grid keeps its order); no
+    run directory is made, and every run is reported as stopped by the stop condition."""
     import goalgan_core.study.sweep as sweep_module
 
-    monkeypatch.setattr(sweep_module, "seconds_per_iteration", lambda specs, *a: {s: 3600.0 for s in specs})
+    monkeypatch.setattr(sweep_module, "seconds_per_iteration",
+                        lambda specs, *a: {s: 3600.0 if s == specs[0] else 0.0 for s in specs})
     report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
                        deadline=time.time() + 60)
     assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))

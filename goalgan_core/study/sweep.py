@@ -51,8 +51,9 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
               until_iteration: Optional[int] = None, deadline: Optional[float] = None) -> SweepReport:
     """Run every spec not yet complete in ``out``; see the module docstring. ``threads``: per
     run (default: the cores / jobs locally, 1 on Ray). ``until_iteration`` and ``deadline`` are
-    each run's stop conditions (``run_experiment``); no run is started whose next outer iteration,
-    at its projected seconds (``budget.projection``), would end after the deadline."""
+    each run's stop conditions (``run_experiment``); once a run's next outer iteration, at its
+    projected seconds (``budget.projection``), would end after the deadline, neither it nor any
+    run after it in ``specs`` is started."""
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
     if jobs < 1:
@@ -90,7 +91,10 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 elif _finished(path, totals[spec]):
                     report.skipped.append(spec)
                 elif deadline is not None and time.time() + _known(per_itr.get(spec)) > deadline:
-                    report.stopped.append(spec)  # its next iteration would not end in time: not started
+                    # its next iteration would not end in time: neither it nor any after it is
+                    # started, so the grid advances in its order
+                    report.stopped += [spec] + queue + [s for _, s in busy]
+                    queue, busy = [], []
                 else:
                     running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
