@@ -199,7 +199,11 @@ def main() -> None:
                         help="a config override, as goalgan run's --set (e.g. trpo.forward=torch: "
                              "time another route in the same stretch of runs)")
     args = parser.parse_args()
-    overrides = dict(item.split("=", 1) for item in args.set)
+    overrides = {}
+    if args.set:  # imported only here, so that the script still times an older checkout without --set
+        from goalgan_core.cli import parse_overrides
+
+        overrides = parse_overrides(args.set)
     pin_blas()  # as inside every run (goalgan_core.threads.one_blas_thread)
     cfg = build_config(env=args.env, method="goal-gan", seed=0, scale="smoke" if args.quick else "paper",
                        profile="code", overrides=overrides or None)

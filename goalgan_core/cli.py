@@ -164,7 +164,8 @@ def _stop_condition(args: argparse.Namespace) -> tuple[int | None, float | None]
     return until, deadline
 
 
-def _parse_overrides(items: Sequence[str]) -> dict[str, str]:
+def parse_overrides(items: Sequence[str]) -> dict[str, str]:
+    """``--set section.key=value`` items as the overrides ``build_config`` takes."""
     out: dict[str, str] = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -215,7 +216,7 @@ def _run(args: argparse.Namespace) -> int:
     from goalgan_core.experiment import run_experiment
 
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
-                       dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
+                       dim=args.dim, maze_file=args.maze_file, overrides=parse_overrides(args.overrides))
     from goalgan_core.tasks import make_task
 
     make_task(cfg.env, cfg.eval)  # a bad maze file or env setting fails before the run directory exists
@@ -258,7 +259,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from goalgan_core.study import budget, grid, sweep
 
     specs = grid.expand_grid(args.envs, args.methods, grid.parse_seeds(args.seeds), args.dims)
-    overrides = _parse_overrides(args.overrides)
+    overrides = parse_overrides(args.overrides)
     if args.dry_run:
         table, total = budget.dry_run(specs, args.scale, args.profile, args.out, overrides)
         budget.print_table(table)
@@ -341,7 +342,7 @@ def _config(args: argparse.Namespace) -> int:
             print(f"{row['key']:32s} {row['type']:22s} default {row['default']:14s} {row['doc']}{rule}")
         return 0
     cfg = build_config(env=args.env, method=args.method, seed=args.seed, scale=args.scale, profile=args.profile,
-                       dim=args.dim, maze_file=args.maze_file, overrides=_parse_overrides(args.overrides))
+                       dim=args.dim, maze_file=args.maze_file, overrides=parse_overrides(args.overrides))
     print(json.dumps(cfg.to_dict(), indent=2, sort_keys=True, default=str))
     return 0
 

@@ -198,10 +198,10 @@ class Experiment:
 def _last_iteration_seconds(rows: list[dict[str, Any]]) -> float:
     """The wall time of the last stored outer iteration (0 where fewer than one is stored): what a
     ``deadline`` projects the next one to take."""
-    if len(rows) < 2 or rows[-1]["outer_iteration"] < 1:
+    if len(rows) < 2:
         return 0.0
     a, b = rows[-2].get("wall_time_s"), rows[-1].get("wall_time_s")
-    return float(b - a) if a is not None and b is not None and pd.notna(a) and pd.notna(b) else 0.0
+    return float(b - a) if pd.notna(a) and pd.notna(b) else 0.0
 
 
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,

@@ -80,21 +80,18 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
             now = time.time()
             queue += [s for t, s in busy if now - t >= retry_busy_after]
             busy = [(t, s) for t, s in busy if now - t < retry_busy_after]
-            if deadline is not None and time.time() >= deadline:
-                report.stopped += queue + [s for _, s in busy]  # not started: past the deadline
-                queue, busy = [], []
             while queue and len(running) < jobs:
                 spec = queue.pop(0)
                 path = run_path(root, scale, profile, spec)
-                if RunLock(path / ".lock").held_elsewhere():
+                if deadline is not None and time.time() + _known(per_itr.get(spec)) > deadline:
+                    # its next iteration would not end in time (past the deadline: none would):
+                    # neither it nor any run after it is started, so the grid keeps its order
+                    report.stopped += [spec] + queue + [s for _, s in busy]
+                    queue, busy = [], []
+                elif RunLock(path / ".lock").held_elsewhere():
                     busy.append((time.time(), spec))  # another sweep runs it: look again later
                 elif _finished(path, totals[spec]):
                     report.skipped.append(spec)
-                elif deadline is not None and time.time() + _known(per_itr.get(spec)) > deadline:
-                    # its next iteration would not end in time: neither it nor any after it is
-                    # started, so the grid advances in its order
-                    report.stopped += [spec] + queue + [s for _, s in busy]
-                    queue, busy = [], []
                 else:
                     running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
