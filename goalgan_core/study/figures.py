@@ -88,8 +88,8 @@ def ant_missing(scale: str) -> str:
     absent = [m for m in dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) if m not in ANT_METHODS_AT[scale]]
     if not absent:
         return "none: every method of the figure is drawn (runs in progress as far as they got)"
-    return (f"{', '.join(absent)}: their {scale}-scale Ant runs are not in the archive yet (the quick-scale Ant grid "
-            "and the paper-budget queue advance them: docs/ant.md); the paper's curves of them are drawn dashed")
+    return (f"{', '.join(absent)}: no {scale}-scale Ant runs in the archive yet (the quick-scale Ant grid "
+            "and the paper-budget queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
 
 
 ANT_MISSING = ant_missing("quick")
