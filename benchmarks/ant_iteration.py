@@ -16,10 +16,14 @@ then measures two floors on the same threads:
 * ``replay_all``: raw ``mujoco.rollout`` replaying every episode the iteration simulated (the five
   TRPO batches and the coverage rollouts), open loop from the reset pose with their own controls,
   128 at a time. The physics is deterministic, so this simulates the same trajectories; it is the
-  floor the iteration is measured against (target: iteration <= 1.25x it). The coverage
-  episodes' controls come from evaluating the same policy again after the timed iteration (the
-  evaluation's random stream is fixed per iteration, so it gives the same episodes), so recording
-  them costs the timed iteration nothing.
+  floor the iteration is measured against (target: iteration <= 1.25x it). Each batch is
+  replayed as soon as it is collected, before its TRPO update (the replay's seconds are taken out
+  of the iteration's), so a batch's physics and its replay are timed seconds apart, not minutes:
+  a host whose speed drifts moves both alike (``segments`` in the JSON: each batch's physics
+  against its replay). The coverage episodes' controls come from evaluating the same policy
+  again after the timed iteration (the evaluation's random stream is fixed per iteration, so it
+  gives the same episodes), replayed right after that evaluation; recording them costs the timed
+  iteration nothing.
 * ``raw_rollout_s``: 128 open-loop ants with random controls (the untrained policy's control
   distribution) for as many env steps as the iteration took, in 500-step episodes.
 
@@ -66,7 +70,6 @@ class Timers:
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
         self.stepped = 0  # rows given to the physics (older checkouts also stepped ended episodes)
-        self.first_collect_physics: float | None = None
 
     def wrap(self, name: str, fn, count_rows: bool = False):
         def timed(*args, **kwargs):
@@ -94,16 +97,7 @@ def instrument(exp, timers: Timers) -> None:
         return timers.wrap("policy", make_actor())
 
     policy.numpy_actor = numpy_actor
-    collect = timers.wrap("collect", experiment.collect)
-
-    def first_collect_noted(*args, **kwargs):
-        before = timers.seconds["physics"]
-        out = collect(*args, **kwargs)
-        if timers.first_collect_physics is None:
-            timers.first_collect_physics = timers.seconds["physics"] - before
-        return out
-
-    experiment.collect = first_collect_noted
+    experiment.collect = timers.wrap("collect", experiment.collect)
     import goalgan_core.evaluation as evaluation
 
     stepper = "run_episodes" if hasattr(evaluation, "run_episodes") else "collect"  # an older checkout: collect
@@ -211,36 +205,51 @@ def main() -> None:
     exp.start()
     timers = Timers()
     instrument(exp, timers)
-    batches = []
+    threads = run_threads()
+    init = np.empty(mujoco.mj_stateSize(exp.task.model, STATE))
+    init[:] = exp.task.reset_batch(1, None)[0, :len(init)]  # the reset pose: a constant row
+    segments = []  # per TRPO batch, then the coverage: its steps, our physics, its replay
     update = exp.policy_update
+    physics_mark = [0.0]
 
-    def keep_batch(batch):
-        batches.append(batch)
-        return update(batch)
+    def replayed(episodes, physics_s):
+        replay_s, steps = replay_seconds(exp.task.model, init, episodes, threads)
+        segments.append({"episodes": len(episodes), "steps": steps, "physics_s": physics_s,
+                         "replay_raw_rollout_s": replay_s})
+        return replay_s
 
-    exp.policy_update = keep_batch
+    def replay_then_update(batch):
+        """Replay the batch just collected, then update: the pair is timed seconds apart."""
+        physics_s = timers.seconds["physics"] - physics_mark[0]
+        start = time.perf_counter()
+        replayed(episode_controls(batch), physics_s)
+        timers.seconds["replays"] += time.perf_counter() - start
+        out = update(batch)
+        physics_mark[0] = timers.seconds["physics"]
+        return out
+
+    exp.policy_update = replay_then_update
     before = exp.env_steps
     start = time.perf_counter()
     row = exp.step()
-    total = time.perf_counter() - start
+    total = time.perf_counter() - start - timers.seconds["replays"]
     env_steps = int(row["env_steps"] - before + row["eval_env_steps"] + row.get("teacher_env_steps_iter", 0))
     s = timers.seconds
     collect_rest = s["collect"] - s["physics"] - s["policy"]
     phases = {"physics": s["physics"], "policy": s["policy"], "bookkeeping": collect_rest, "trpo": s["trpo"],
               "gan": s["gan"], "other": total - s["collect"] - s["trpo"] - s["gan"]}
-    threads = run_threads()
     stepped = timers.stepped  # before the coverage is evaluated again below
-    init = np.empty(mujoco.mj_stateSize(exp.task.model, STATE))
-    init[:] = exp.task.reset_batch(1, None)[0, :len(init)]
-    floor = raw_rollout_seconds(exp.task.model, init, env_steps, threads)
-    batch = batches[0]
-    first_physics = timers.first_collect_physics
-    replay_s, replay_steps = replay_seconds(exp.task.model, init, episode_controls(batch), threads)
-    training = [e for b in batches for e in episode_controls(b)]
+    training_episodes = sum(seg["episodes"] for seg in segments)
+    physics_before = timers.seconds["physics"]
     recorded, coverage_again = coverage_batch(exp)
     assert coverage_again == row["coverage"], "the evaluation again gave other episodes"
     coverage = episode_controls(recorded)
-    all_s, all_steps = replay_seconds(exp.task.model, init, training + coverage, threads)
+    replayed(coverage, timers.seconds["physics"] - physics_before)
+    floor = raw_rollout_seconds(exp.task.model, init, env_steps, threads)
+    all_s = sum(seg["replay_raw_rollout_s"] for seg in segments)
+    all_steps = sum(seg["steps"] for seg in segments)
+    paired = sum(seg["physics_s"] for seg in segments) / all_s
+    per_segment = [seg["physics_s"] / seg["replay_raw_rollout_s"] for seg in segments]
     print(f"Ant outer iteration ({args.env}, code profile, {'smoke' if args.quick else 'paper'} budget, "
           f"{threads} threads, {platform.machine()}, mujoco {mujoco.__version__}): {env_steps} env steps "
           f"(training, coverage, teacher); {stepped} ant-steps simulated")
@@ -249,18 +258,17 @@ def main() -> None:
     print(f"  {'iteration':12s} {total:7.2f} s")
     print(f"  raw mujoco.rollout of the same steps: {floor:.2f} s -> iteration / floor = {total / floor:.2f}x "
           f"(target <= 1.6x)")
-    print(f"  every episode of the iteration ({len(training)} training, {len(coverage)} coverage; {all_steps} "
+    print(f"  every episode of the iteration ({training_episodes} training, {len(coverage)} coverage; {all_steps} "
           f"steps) replayed open loop by raw mujoco.rollout: {all_s:.2f} s -> iteration / replay = "
           f"{total / all_s:.2f}x (target <= 1.25x), physics / replay = {phases['physics'] / all_s:.2f}x")
-    print(f"  first TRPO batch ({replay_steps} steps): our physics {first_physics:.2f} s, raw mujoco.rollout "
-          f"replaying its episodes open loop {replay_s:.2f} s ({first_physics / replay_s:.2f}x); random controls "
-          f"{floor * replay_steps / env_steps:.2f} s")
+    print(f"  each batch's physics / its replay, seconds apart ({len(segments) - 1} TRPO batches, then the coverage): "
+          + ", ".join(f"{r:.2f}x" for r in per_segment) + f"; over all of them {paired:.2f}x")
     out = {"env": args.env, "threads": threads, "env_steps": env_steps, "ant_steps_simulated": stepped, "iteration_s": total,
            "phases_s": phases, "raw_rollout_s": floor, "ratio": total / floor,
-           "replay_all": {"steps": all_steps, "training_episodes": len(training), "coverage_episodes": len(coverage),
+           "replay_all": {"steps": all_steps, "training_episodes": training_episodes, "coverage_episodes": len(coverage),
                           "replay_raw_rollout_s": all_s, "iteration_over_replay": total / all_s,
                           "physics_over_replay": phases["physics"] / all_s},
-           "first_batch": {"steps": replay_steps, "physics_s": first_physics, "replay_raw_rollout_s": replay_s}, "quick": args.quick,
+           "segments": segments, "paired_physics_over_replay": paired, "quick": args.quick,
            "overrides": overrides, "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
         Path(__file__).with_name(f"ant_iteration_{args.env}.json").write_text(json.dumps(out, indent=2) + "\n")
