@@ -210,22 +210,21 @@ def main() -> None:
     init[:] = exp.task.reset_batch(1, None)[0, :len(init)]  # the reset pose: a constant row
     segments = []  # per TRPO batch, then the coverage: its steps, our physics, its replay
     update = exp.policy_update
-    physics_mark = [0.0]
+    physics_mark = 0.0  # the physics seconds when the last batch's update ended
 
     def replayed(episodes, physics_s):
         replay_s, steps = replay_seconds(exp.task.model, init, episodes, threads)
         segments.append({"episodes": len(episodes), "steps": steps, "physics_s": physics_s,
                          "replay_raw_rollout_s": replay_s})
-        return replay_s
 
     def replay_then_update(batch):
         """Replay the batch just collected, then update: the pair is timed seconds apart."""
-        physics_s = timers.seconds["physics"] - physics_mark[0]
+        nonlocal physics_mark
         start = time.perf_counter()
-        replayed(episode_controls(batch), physics_s)
+        replayed(episode_controls(batch), timers.seconds["physics"] - physics_mark)
         timers.seconds["replays"] += time.perf_counter() - start
         out = update(batch)
-        physics_mark[0] = timers.seconds["physics"]
+        physics_mark = timers.seconds["physics"]
         return out
 
     exp.policy_update = replay_then_update
