@@ -64,6 +64,28 @@ def test_reproduction_report_from_real_runs(tmp_path):
     assert "no runs" in next(line for line in report.splitlines() if line.startswith("| A4 "))  # computed from runs
 
 
+def test_a_partial_tree_updates_its_rows_and_keeps_the_others_in_the_current_columns():
+    """``--only`` merges: SUMMARY keeps the rows the tree has no runs for, but not a column the
+    summary no longer writes; REPRODUCTION carries an earlier row only where it was measured."""
+    import pandas as pd
+
+    from goalgan_core.study.pointmass import keep_other_rows
+    from goalgan_core.study.reproduction import keep_measured
+
+    old = pd.DataFrame({"profile": "code", "task": ["ant-maze", "u-maze"], "method": "goal-gan",
+                        "coverage (mean)": ["0.50", "0.90"], "95% CI": ["", ""]})
+    new = pd.DataFrame({"profile": ["code"], "task": ["ant-maze"], "method": ["goal-gan"], "coverage (mean)": ["0.66"]})
+    merged = keep_other_rows(old, new)
+    assert list(merged.columns) == list(new.columns)
+    assert merged.set_index("task")["coverage (mean)"].to_dict() == {"ant-maze": "0.66", "u-maze": "0.90"}
+    key = ["check", "N", "profile"]
+    old = pd.DataFrame({"check": ["A1", "A2"], "N": "", "profile": "code", "ours": ["0.60 (seed 0)", "no runs"],
+                        "measured": [True, False]})
+    new = pd.DataFrame({"check": ["A1", "A2"], "N": "", "profile": "code", "ours": ["no runs", "no runs"],
+                        "measured": [False, False]})
+    assert keep_measured(old, new, key)["ours"].tolist() == ["0.60 (seed 0)", "no runs"]
+
+
 def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_five():
     import numpy as np
     import pandas as pd
@@ -105,13 +127,14 @@ def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_toler
 
 
 def test_the_report_judges_the_papers_ant_orderings_and_gaps_from_the_runs():
-    """A4 from five methods whose final coverages are set by hand (one pair out of the paper's
-    order), and A5 from two curves whose largest gap is known."""
+    """A4 from five methods whose final coverages are set by hand (one '>' step out of the paper's
+    order; SAGG-RIAC and self-play 0.09 apart at 300, 0.045 at 150, against the row's tolerance of
+    0.05), and A5 from two curves whose largest gap is known."""
     import pandas as pd
 
     from goalgan_core.study.reproduction import _measure, paper_targets
 
-    final = {"goal-gan": 0.6, "sagg-riac": 0.45, "self-play": 0.5, "uniform": 0.3, "uniform-l2": 0.35}
+    final = {"goal-gan": 0.6, "sagg-riac": 0.45, "self-play": 0.54, "uniform": 0.3, "uniform-l2": 0.35}
     rows = [{"env": "ant-maze", "method": m, "seed": s, "outer_iteration": i, "coverage": c * i / 300}
             for m, c in final.items() for s in (0, 1) for i in (0, 150, 300)]
     targets = paper_targets().set_index("check")
@@ -119,6 +142,8 @@ def test_the_report_judges_the_papers_ant_orderings_and_gaps_from_the_runs():
     text, _, ok = _measure(pd.DataFrame(rows), a4)
     assert ok == "no" and "uniform > uniform-l2 fails (0.30 vs 0.35)" in text
     assert "at 150: goal-gan > sagg-riac holds (0.30 vs 0.23)" in text and "not judged" not in text
+    assert "sagg-riac ~ self-play fails (0.45 vs 0.54)" in text  # 0.09 apart at 300
+    assert "sagg-riac ~ self-play holds (0.23 vs 0.27)" in text  # 0.225 vs 0.27 at 150: 0.045 apart
     oracle = [{"env": "ant-maze", "method": "oracle", "seed": 0, "outer_iteration": i, "coverage": c}
               for i, c in ((0, 0.2), (100, 0.5), (214, 0.62), (250, 0.9))]
     gan = [{"env": "ant-maze", "method": "goal-gan", "seed": 0, "outer_iteration": i, "coverage": c}

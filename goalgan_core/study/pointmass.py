@@ -122,10 +122,12 @@ SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed"
 
 def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
     """``new`` plus the rows of ``old`` whose (profile, task, method) ``new`` lacks: a partial
-    results tree (``goalgan figures --only``) adds or updates its runs' rows only."""
+    results tree (``goalgan figures --only``) adds or updates its runs' rows only. The result has
+    ``new``'s columns: a column the summary no longer writes does not live on in the kept rows."""
     keys = set(map(tuple, new[SUMMARY_KEY].to_numpy()))
     kept = old[[tuple(k) not in keys for k in old[SUMMARY_KEY].to_numpy()]]
-    return pd.concat([new, kept], ignore_index=True).sort_values(SUMMARY_KEY).reset_index(drop=True)
+    kept = kept[[c for c in new.columns if c in kept.columns]]
+    return pd.concat([new, kept], ignore_index=True).sort_values(SUMMARY_KEY).reset_index(drop=True)[new.columns]
 
 
 def summary_markdown(table: pd.DataFrame, scale: str) -> str:

@@ -53,8 +53,9 @@ def _last_mean(sub: pd.DataFrame, wanted: int) -> str:
 
 COMPARISONS = {
     # the paper's Ant Maze order at 300 (Fig. 2): Goal GAN > SAGG-RIAC ~ self-play > uniform > uniform + L2
-    "A4": [("goal-gan", "sagg-riac"), ("goal-gan", "self-play"), ("sagg-riac", "uniform"),
-           ("self-play", "uniform"), ("uniform", "uniform-l2")],
+    # ('a', '>', 'b'): a's mean above b's; ('a', '~', 'b'): the two within the row's tolerance
+    "A4": [("goal-gan", ">", "sagg-riac"), ("goal-gan", ">", "self-play"), ("sagg-riac", "~", "self-play"),
+           ("sagg-riac", ">", "uniform"), ("self-play", ">", "uniform"), ("uniform", ">", "uniform-l2")],
     "A5": ("oracle", "goal-gan"),  # the oracle within the tolerance of Goal GAN up to the row's iteration
     "F4": ("self-play", "goal-gan"),
 }
@@ -71,8 +72,9 @@ def _mean_curve(metrics: pd.DataFrame, method: str) -> pd.Series:
 
 
 def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, str]:
-    """A4: each pair of the paper's order, at the row's iteration and at ``ORDER_ALSO_AT`` (or the
-    last iteration both methods' seeds reached, marked); 'yes' where all pairs hold. A5 / F4: the
+    """A4: each step of the paper's order, at the row's iteration and at ``ORDER_ALSO_AT`` (or the
+    last iteration both methods' seeds reached, marked): '>' holds where the first mean is above the
+    second, '~' where the two are within the row's tolerance; 'yes' where all steps hold. A5 / F4: the
     largest gap |method - Goal GAN| between the mean curves over the iterations both reached up to
     the row's iteration; 'yes' where it is within the tolerance."""
     wanted = int(row["iteration"])
@@ -89,24 +91,26 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
         text = (f"largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations 0-{int(common.max())}; "
                 f"{spec[0]} >= {spec[1]} at {100 * above:.0f}% of them")
         return text, None, "yes" if gap.max() <= tol else "no"
-    curves = {m: _mean_curve(metrics, m) for m in {m for pair in spec for m in pair}}
+    curves = {m: _mean_curve(metrics, m) for m in {m for a, _, b in spec for m in (a, b)}}
     missing = sorted(m for m, c in curves.items() if c.empty)
     if len(missing) == len(curves):
         return "no runs", None, ""
-    pairs = [(hi, lo) for hi, lo in spec if hi not in missing and lo not in missing]
+    steps = [(a, rel, b) for a, rel, b in spec if a not in missing and b not in missing]
+    tol = float(row["tolerance"])
     parts, holds, judged_at = [], [], set()
     for at in (wanted, ORDER_ALSO_AT):
-        if not pairs:
+        if not steps:
             break
-        it = int(min([at] + [curves[m].index.max() for pair in pairs for m in pair]))
+        it = int(min([at] + [curves[m].index.max() for a, _, b in steps for m in (a, b)]))
         if it in judged_at:
             continue
         judged_at.add(it)
         checks = []
-        for hi, lo in pairs:
-            x, y = curves[hi].loc[:it].iloc[-1], curves[lo].loc[:it].iloc[-1]
-            holds.append(bool(x > y))
-            checks.append(f"{hi} > {lo} {'holds' if x > y else 'fails'} ({x:.2f} vs {y:.2f})")
+        for a, rel, b in steps:
+            x, y = curves[a].loc[:it].iloc[-1], curves[b].loc[:it].iloc[-1]
+            held = bool(x > y) if rel == ">" else bool(abs(x - y) <= tol)
+            holds.append(held)
+            checks.append(f"{a} {rel} {b} {'holds' if held else 'fails'} ({x:.2f} vs {y:.2f})")
         parts.append(f"at {at}{'' if it == at else f' (iter {it})'}: " + ", ".join(checks))
     if missing:
         parts.append(f"not judged, no runs: {', '.join(missing)}")
