@@ -232,3 +232,16 @@ def test_the_committed_executed_notebooks_are_what_their_command_writes(folder):
         assert ran.metadata["papermill"]["parameters"] == expected, path.name
         code = [c.source for c in ran.cells if c.cell_type == "code" and "injected-parameters" not in c.metadata.get("tags", [])]
         assert code == [c.source for c in nbformat.read(source, as_version=4).cells if c.cell_type == "code"], path.name
+
+
+def test_the_quick_ant_panels_draw_only_runs_the_archive_holds_finished():
+    """fig02's and supp08's Ant runs at the quick scale are finished in the shipped archive, so
+    ``make figures`` on a fresh clone computes none of them (an Ant run there costs 10-40 min)."""
+    from goalgan_core.study import figures
+    from goalgan_core.study.budget import dry_run
+
+    seeds = figures.default_ant_seeds("quick")
+    specs = figures.ant_figure_specs("quick", seeds) + figures.variant_ant_specs("quick", seeds)
+    assert {s.method for s in specs} >= set(figures.VARIANTS)
+    table, _ = dry_run(specs, "quick", "code", repo_root() / "results")
+    assert len(table) == len(specs) and set(table["state"]) == {"done"}, table[table["state"] != "done"]

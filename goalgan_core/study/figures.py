@@ -92,7 +92,31 @@ def ant_missing(scale: str) -> str:
             "and the paper-budget queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
 
 
-ANT_MISSING = ant_missing("quick")
+VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ("ant-maze",), "paper": ()}
+"""The Ant tasks on which supp08 draws our runs of Goal GAN and its two variants (true label,
+learning progress) at each scale; on the others it draws the paper's curves only. At ``quick``
+the tasks whose runs of all three the archive holds for both seeds (``goalgan ant-quick-grid``
+adds Free Ant once its true-label runs are done), so that ``make figures`` computes none; at
+``paper`` the queue has not reached the variants (docs/ant.md)."""
+
+VARIANTS = ("goal-gan", "goal-gan-true-label", "goal-gan-progress")
+"""supp08's methods: Goal GAN and its two labelling variants."""
+
+
+def variant_ant_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
+    """supp08's Ant runs at a scale: the three variants on ``VARIANT_ANT_TASKS_AT[scale]``."""
+    return [RunSpec(env, method, s) for env in VARIANT_ANT_TASKS_AT[scale] for method in VARIANTS for s in seeds]
+
+
+def variant_ant_note(scale: str) -> str:
+    """What supp08's sidecar says of its Ant panels at ``scale``."""
+    ours = VARIANT_ANT_TASKS_AT[scale]
+    paper_only = [env for env in ("free-ant", "ant-maze") if env not in ours]
+    parts = [f"{', '.join(ours)}: our {scale}-scale runs (solid) with the paper's curves (dashed)"] if ours else []
+    if paper_only:
+        parts.append(f"{', '.join(paper_only)}: the paper's curves only (no {scale}-scale runs of all three variants "
+                     "in the archive yet: docs/ant.md)")
+    return "; ".join(parts)
 
 
 def default_ant_seeds(scale: str, seeds: Optional[Sequence[int]] = None) -> list[int]:
