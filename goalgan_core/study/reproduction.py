@@ -79,6 +79,7 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
     the row's iteration; 'yes' where it is within the tolerance."""
     wanted = int(row["iteration"])
     spec = COMPARISONS[row["check"]]
+    tol = float(row["tolerance"])
     if isinstance(spec, tuple):
         a, b = (_mean_curve(metrics, m) for m in spec)
         common = a.index.intersection(b.index)
@@ -87,7 +88,6 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
             return "no runs", None, ""
         gap = (a[common] - b[common]).abs()
         above = float((a[common] >= b[common]).mean())
-        tol = float(row["tolerance"])
         text = (f"largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations 0-{int(common.max())}; "
                 f"{spec[0]} >= {spec[1]} at {100 * above:.0f}% of them")
         return text, None, "yes" if gap.max() <= tol else "no"
@@ -96,7 +96,6 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
     if len(missing) == len(curves):
         return "no runs", None, ""
     steps = [(a, rel, b) for a, rel, b in spec if a not in missing and b not in missing]
-    tol = float(row["tolerance"])
     parts, holds, judged_at = [], [], set()
     for at in (wanted, ORDER_ALSO_AT):
         if not steps:
