@@ -60,6 +60,25 @@ def test_legend_follows_the_papers_method_order_and_reference_curves_share_one_e
     plt.close(ax.figure)
 
 
+def test_a_labelled_reference_curve_names_the_papers_method_without_its_ours():
+    """The paper's legends call Goal GAN "(ours)"; its dashed curve beside our solid run is the
+    paper's, so its entry reads "Goal GAN (paper)" while every other method keeps its name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from goalgan_core.study import plotting
+
+    curves = pd.DataFrame([{"method": m, "outer_iteration": i, "coverage": 0.1 * i}
+                           for m in ("goal-gan", "uniform") for i in (0, 1, 2)])
+    _, ax = plt.subplots()
+    for method in ("goal-gan", "uniform"):
+        plotting.plot_reference_curve(ax, curves, method)
+    assert ax.get_legend_handles_labels()[1] == ["Goal GAN (paper)", "Uniform Sampling (paper)"]
+    plt.close(ax.figure)
+
+
 def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch):
     import json
     import time

@@ -156,11 +156,13 @@ def plot_reference_curve(ax, curves: pd.DataFrame, method: str, x: str = "outer_
                          label: str | None = "paper") -> None:
     """The paper's mean curve of a method (rows of ``reproduction.paper_curves()`` for one panel,
     or any table with method, ``x`` and coverage columns) as a thin dashed line in its colour;
-    ``label=None`` leaves it out of the legend (see ``reference_legend_entry``)."""
+    ``label=None`` leaves it out of the legend (see ``reference_legend_entry``). Its legend name
+    drops the "(ours)" of the paper's legends: beside our runs that word would name the wrong curve."""
     ref = curves[curves["method"] == method].sort_values(x)
     if not ref.empty:
+        name = METHOD_LABELS.get(method, method).removesuffix(" (ours)")
         ax.plot(ref[x], ref["coverage"], linestyle="--", linewidth=1.0, color=METHOD_COLOURS.get(method),
-                label=None if label is None else f"{METHOD_LABELS.get(method, method)} ({label})")
+                label=None if label is None else f"{name} ({label})")
 
 
 def reference_legend_entry(ax, label: str = "dashed: the paper's values") -> None:
