@@ -48,7 +48,8 @@ class Verdict(NamedTuple):
                     f"recomputed {numerics.describe(self.this_numerics)}: the bits are not expected to match)")
         if self.resumed_from is not None:
             head += (f"; the stored run went on on another machine or pin from outer iteration {self.resumed_from} "
-                     "(config.json's resumed), so its bits can match only before it")
+                     "(config.json's resumed): past it the bits match only where that machine kept the run's pin on a CPU kind "
+                     "the reference runs hold on (docs/figures.md)")
         if self.first_difference is None:
             return f"{head}; identical: the metrics of outer iterations 0-{self.iterations} match bit for bit"
         text = (f"{head}; differs from outer iteration {self.first_difference} on (of 0-{self.iterations}): "
