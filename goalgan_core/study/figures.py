@@ -92,12 +92,13 @@ def ant_missing(scale: str) -> str:
             "and the paper-budget queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
 
 
-VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ("ant-maze",), "paper": ()}
+VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ("ant-maze", "free-ant"),
+                                                   "paper": ()}
 """The Ant tasks on which supp08 draws our runs of Goal GAN and its two variants (true label,
 learning progress) at each scale; on the others it draws the paper's curves only. At ``quick``
-the tasks whose runs of all three the archive holds for both seeds (``goalgan ant-quick-grid``
-adds Free Ant once its true-label runs are done), so that ``make figures`` computes none; at
-``paper`` the queue has not reached the variants (docs/ant.md)."""
+both Ant tasks, whose runs of all three the archive holds for both seeds (``goalgan
+ant-quick-grid``), so that ``make figures`` computes none; at ``paper`` the queue has not reached
+the variants (docs/ant.md)."""
 
 VARIANTS = ("goal-gan", "goal-gan-true-label", "goal-gan-progress")
 """supp08's methods: Goal GAN and its two labelling variants."""
