@@ -207,13 +207,16 @@ def _last_iteration_seconds(rows: list[dict[str, Any]]) -> float:
 def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, resume: bool = False,
                    progress: bool = False, until_iteration: int | None = None, deadline: float | None = None,
                    on_iteration: Callable[[dict[str, Any]], None] | None = None,
-                   callbacks: Sequence[Any] = (), task: GoalTask | None = None) -> pd.DataFrame:
+                   callbacks: Sequence[Any] = (), task: GoalTask | None = None,
+                   expected_seconds: float | None = None) -> pd.DataFrame:
     """Run (or resume) an experiment; with ``out_dir`` everything is stored as it happens.
 
     Stop conditions, for runs longer than one stretch of work (continue them with
     ``resume=True``, on this machine or another): ``until_iteration`` stops once that many outer
     iterations are done in total; ``deadline`` (a ``time.time()`` value) starts no iteration that
-    the last one's duration says would end after it. A run continued this way ends bit-identical
+    the last one's duration says would end after it; before any training iteration is timed
+    (a new run: iteration 0 only evaluates) it projects ``expected_seconds`` instead (a sweep
+    passes its projection), else nothing. A run continued this way ends bit-identical
     to an uninterrupted one (tested). ``on_iteration(row)`` is called after each stored
     iteration (sweeps use it for heartbeats and progress). ``callbacks``: objects with
     ``on_iteration(row)`` and optionally ``on_start(rows)`` and ``close()`` (``goalgan_core.logging``:
@@ -223,13 +226,14 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
     """
     numerics.check()
     with one_blas_thread():
-        return _run(cfg, out_dir, resume, progress, until_iteration, deadline, on_iteration, callbacks, task)
+        return _run(cfg, out_dir, resume, progress, until_iteration, deadline, on_iteration, callbacks, task,
+                    expected_seconds)
 
 
 def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progress: bool,
          until_iteration: int | None, deadline: float | None,
          on_iteration: Callable[[dict[str, Any]], None] | None, callbacks: Sequence[Any],
-         task: GoalTask | None) -> pd.DataFrame:
+         task: GoalTask | None, expected_seconds: float | None = None) -> pd.DataFrame:
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
     if store is not None:
@@ -251,7 +255,8 @@ def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progre
         if store is not None:
             _save_iteration(store, exp, rows, first=True)
     total = cfg.run.outer_iterations if until_iteration is None else min(until_iteration, cfg.run.outer_iterations)
-    last_duration = _last_iteration_seconds(rows)  # a resumed run's next iteration is projected from its last
+    # a resumed run's next iteration is projected from its last; a new one's from the caller's expectation
+    last_duration = _last_iteration_seconds(rows) or (expected_seconds or 0.0)
     for callback in callbacks:
         if hasattr(callback, "on_start"):
             callback.on_start(rows)

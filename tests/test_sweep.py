@@ -224,6 +224,22 @@ def test_progress_lines_count_runs_and_project_the_time_left(reference, tmp_path
     assert all(re.search(r", about \d+ min left", line) for line in status)
 
 
+def test_a_new_run_projects_its_first_training_iteration_at_the_sweeps_projection(tmp_path):
+    """A new run's iteration 0 only evaluates, so its duration says nothing of the training
+    iterations: with a minute to its deadline and the sweep's projection of an hour an iteration,
+    the worker stores iteration 0 and starts no other; without a projection it trains on."""
+    from goalgan_core.study.worker import execute_run
+
+    spec = GRID[0]
+    stopped = execute_run(spec, SCALE, PROFILE, str(tmp_path / "a"), deadline=time.time() + 60,
+                          expected_seconds=3600.0)
+    assert stopped["status"] == "stopped"
+    assert list(RunStore(run_path(tmp_path / "a", SCALE, PROFILE, spec)).read_metrics()["outer_iteration"]) == [0]
+    trained = execute_run(spec, SCALE, PROFILE, str(tmp_path / "b"), until_iteration=2, deadline=time.time() + 60)
+    assert trained["status"] == "stopped"  # by until_iteration
+    assert list(RunStore(run_path(tmp_path / "b", SCALE, PROFILE, spec)).read_metrics()["outer_iteration"]) == [0, 1, 2]
+
+
 def test_a_sweep_starts_no_run_whose_next_iteration_would_end_after_the_deadline(tmp_path, monkeypatch):
     """The first run, projected at an hour an iteration, does not fit in the minute left: it is not
     started, and neither is any run after it, though they would fit (the grid keeps its order); no

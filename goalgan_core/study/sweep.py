@@ -93,7 +93,8 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 elif _finished(path, totals[spec]):
                     report.skipped.append(spec)
                 else:
-                    running[pool.submit(spec, scale, profile, root, overrides, stop)] = spec
+                    # a new run's first iteration is projected as the sweep projects it, not at 0
+                    running[pool.submit(spec, scale, profile, root, overrides, (*stop, _known(per_itr.get(spec))))] = spec
             if progress and time.time() - last_line >= refresh and (running or busy):
                 left = list(queue) + list(running.values()) + [s for _, s in busy]
                 done_now = {**done_at_start, **{s: p["iteration"] for s in running.values()

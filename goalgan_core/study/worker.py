@@ -25,10 +25,11 @@ from goalgan_core.study.results_tree import finished, run_path, stored_iteration
 
 def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                 overrides: Optional[dict[str, str]] = None, until_iteration: Optional[int] = None,
-                deadline: Optional[float] = None) -> dict:
+                deadline: Optional[float] = None, expected_seconds: Optional[float] = None) -> dict:
     """Run (or finish) one run under its lock. Returns {'status': done|stopped|skipped|busy|failed,
     ...}. ``overrides`` are ``--set`` values applied to every run of the sweep; ``until_iteration``
-    and ``deadline`` are the stop conditions of ``run_experiment`` ('stopped': not finished)."""
+    and ``deadline`` are the stop conditions of ``run_experiment`` ('stopped': not finished), and
+    ``expected_seconds`` what the deadline projects an outer iteration of a new run to take."""
     import torch
 
     from goalgan_core.experiment import run_experiment
@@ -55,7 +56,8 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                   f"{max(0, stored_iterations(out))}; machine {json.dumps(machine(), sort_keys=True)}", flush=True)
             try:
                 metrics = run_experiment(cfg, out, resume=(out / "config.json").exists(), on_iteration=on_iteration,
-                                         until_iteration=until_iteration, deadline=deadline)
+                                         until_iteration=until_iteration, deadline=deadline,
+                                         expected_seconds=expected_seconds)
             except KeyboardInterrupt:
                 print(f"--- interrupted; {max(0, stored_iterations(out))} outer iterations stored", flush=True)
                 raise
