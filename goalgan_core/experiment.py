@@ -233,7 +233,7 @@ def run_experiment(cfg: ExperimentConfig, out_dir: str | Path | None = None, res
 def _run(cfg: ExperimentConfig, out_dir: str | Path | None, resume: bool, progress: bool,
          until_iteration: int | None, deadline: float | None,
          on_iteration: Callable[[dict[str, Any]], None] | None, callbacks: Sequence[Any],
-         task: GoalTask | None, expected_seconds: float | None = None) -> pd.DataFrame:
+         task: GoalTask | None, expected_seconds: float | None) -> pd.DataFrame:
     store = RunStore(out_dir) if out_dir is not None else None
     resuming = False
     if store is not None:

@@ -57,7 +57,8 @@ class LocalExecutor:
                                         max_tasks_per_child=1, initializer=start_worker,
                                         initargs=(threads or max(1, cores() // jobs), threads is not None))
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None)):
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None, None)):
+        """Start one run; ``stop`` is ``execute_run``'s (until_iteration, deadline, expected_seconds)."""
         return self.pool.submit(execute_run, spec, scale, profile, root, overrides, *stop)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
@@ -112,7 +113,7 @@ class RayExecutor:
                 ray.init(num_cpus=jobs * (threads or 1), include_dashboard=False, log_to_driver=False)
         self.remote = ray.remote(**ray_task_options(threads or 1))(execute_run)
 
-    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None)):
+    def submit(self, spec: RunSpec, scale: str, profile: str, root: str, overrides=None, stop=(None, None, None)):
         return self.remote.remote(spec, scale, profile, root, overrides, *stop)
 
     def wait(self, handles: list, timeout: float) -> tuple[list, list]:
