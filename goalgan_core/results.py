@@ -88,9 +88,11 @@ def package_versions() -> dict[str, str]:
 
 
 def machine() -> dict[str, str]:
-    """The CPU and the numerical kernels it selects: numpy's BLAS (OpenBLAS picks a kernel per CPU
-    family) and torch's vectorised code. Runs are bit-identical only where these match: the same
-    config and seed on another CPU can differ from outer iteration 0 (docs/figures.md)."""
+    """The CPU, its kind (``numerics.cpu_kind``: vendor, model and vector width, as
+    ``results/reference/held_on.json`` names the kinds the pin holds on) and the numerical kernels
+    it selects: numpy's BLAS (OpenBLAS picks a kernel per CPU family) and torch's vectorised code.
+    Natively, runs are bit-identical only where these match: the same config and seed on another
+    CPU can differ from outer iteration 0 (docs/figures.md)."""
     import torch
     from threadpoolctl import threadpool_info
 
@@ -100,7 +102,7 @@ def machine() -> dict[str, str]:
                     if line.startswith("model name")), cpu)
     blas = [f"{i.get('internal_api')} {i.get('architecture', '')}".strip() for i in threadpool_info()
             if i.get("user_api") == "blas"]
-    return {"cpu": cpu, "blas": ", ".join(blas) or "unknown",
+    return {"cpu": cpu, "cpu_kind": numerics.cpu_kind(), "blas": ", ".join(blas) or "unknown",
             "torch_cpu_capability": str(torch.backends.cpu.get_cpu_capability())}
 
 
@@ -220,7 +222,10 @@ class RunStore:
         """Where a run goes on on another machine or under a later pin (from outer iteration
         ``from_iteration``), append that to config.json's ``resumed`` list, with the machine,
         numerics and git revision (the run's own record stays as it started). Its stored metrics
-        then span both, so it recomputes bit for bit only up to there; ``goalgan reproduce`` says so."""
+        then span both, so it recomputes bit for bit only up to there; ``goalgan reproduce`` says so.
+        A record that cannot tell counts as another machine: one made before ``machine()`` had
+        ``cpu_kind`` gets the entry, since two CPUs of one model name, under the pin's kernel
+        names, differ only there (an AVX2 and an AVX-512 AMD EPYC read the same otherwise)."""
         manifest = self.read_manifest()
         last = _latest(manifest)
         now = {"machine": machine(), "numerics": numerics.settings(), "git_revision": git_revision()}

@@ -36,7 +36,26 @@ def test_config_json_records_the_config_versions_revision_and_machine(tmp_path):
     manifest = json.loads((tmp_path / "run" / "config.json").read_text())
     assert manifest["config"]["env"]["dim"] == 3 and store.read_config() == cfg
     assert {"python", "numpy", "torch", "mujoco"} <= set(manifest["versions"])
-    assert manifest["git_revision"] and {"cpu", "blas", "torch_cpu_capability"} <= set(manifest["machine"])
+    assert manifest["git_revision"] and {"cpu", "cpu_kind", "blas", "torch_cpu_capability"} <= set(manifest["machine"])
+
+
+@pytest.mark.slow
+def test_a_run_recorded_without_its_cpu_kind_gets_a_resumed_entry_naming_it(tmp_path):
+    """Two CPUs of one model name (an AVX2 and an AVX-512 AMD EPYC) read the same under the pin
+    but for ``cpu_kind``, so a record without it cannot tell that a resume stayed on its machine."""
+    from goalgan_core import numerics, run_experiment
+
+    cfg = build_config("point-nd", dim=2, scale="smoke", profile="code")
+    run_experiment(cfg, tmp_path / "run", until_iteration=1)
+    store = RunStore(tmp_path / "run")
+    manifest = store.read_manifest()
+    del manifest["machine"]["cpu_kind"]
+    (store.dir / "config.json").write_text(json.dumps(manifest))
+    run_experiment(cfg, tmp_path / "run", resume=True, until_iteration=2)
+    resumed = store.read_manifest()["resumed"]
+    assert [(r["from_outer_iteration"], r["machine"]["cpu_kind"]) for r in resumed] == [(2, numerics.cpu_kind())]
+    run_experiment(cfg, tmp_path / "run", resume=True, until_iteration=3)  # on the same kind: nothing more
+    assert len(store.read_manifest()["resumed"]) == 1
 
 
 @pytest.mark.slow
