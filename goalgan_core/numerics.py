@@ -102,7 +102,7 @@ def mode() -> str:
     return value
 
 
-def _cpuinfo() -> dict[str, str]:
+def cpuinfo() -> dict[str, str]:
     """The first processor's entries of /proc/cpuinfo (empty where there is none)."""
     info: dict[str, str] = {}
     try:
@@ -118,7 +118,7 @@ def unsupported_reason() -> str | None:
     """Why this machine cannot run the pinned kernels (None: it can)."""
     if platform.machine().lower() not in ("x86_64", "amd64"):
         return f"the pin is for x86-64 CPUs and this is {platform.machine()}"
-    flags = set(_cpuinfo().get("flags", "").split())
+    flags = set(cpuinfo().get("flags", "").split())
     if flags and not {"avx2", "fma"} <= flags:
         return "the pin needs a CPU with AVX2 and FMA, which this one lacks"
     return None
@@ -264,7 +264,7 @@ def describe(s: dict | None) -> str:
 def cpu_kind() -> str:
     """This CPU's kind, as the docs list where the reference runs held: vendor, model name and
     the widest vector extension its libraries would pick without the pin."""
-    info = _cpuinfo()
+    info = cpuinfo()
     flags = set(info.get("flags", "").split())
     width = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
     return f"{info.get('vendor_id', platform.machine())} {info.get('model name', platform.processor())}, {width}"

@@ -23,7 +23,6 @@ not need torch except to save and load checkpoints and to name torch's CPU kerne
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import platform
@@ -96,10 +95,7 @@ def machine() -> dict[str, str]:
     import torch
     from threadpoolctl import threadpool_info
 
-    cpu = platform.processor() or platform.machine()
-    with contextlib.suppress(OSError):
-        cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                    if line.startswith("model name")), cpu)
+    cpu = numerics.cpuinfo().get("model name") or platform.processor() or platform.machine()
     blas = [f"{i.get('internal_api')} {i.get('architecture', '')}".strip() for i in threadpool_info()
             if i.get("user_api") == "blas"]
     return {"cpu": cpu, "cpu_kind": numerics.cpu_kind(), "blas": ", ".join(blas) or "unknown",
