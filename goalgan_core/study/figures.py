@@ -67,14 +67,14 @@ ANT_PANELS: dict[str, tuple[str, ...]] = {
 
 ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
     "smoke": ("goal-gan", "uniform"),
-    "quick": ("goal-gan", "uniform", "uniform-l2", "sagg-riac", "self-play", "gan-fit-all"),
+    "quick": ("goal-gan", "uniform", "uniform-l2", "sagg-riac", "self-play", "gan-fit-all", "oracle"),
     "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
 }
 """The methods fig02 draws at each scale. At ``paper`` every method of the figure, as far as the
 paper-budget queue has got (``goalgan ant-queue``, docs/ant.md; drawn with ``unfinished``). At
 ``quick`` the methods whose quick-scale Ant runs the archive holds for both seeds of each task
-the figure draws them on (SAGG-RIAC: the Ant Maze); a method joins once its runs are committed
-(``goalgan ant-quick-grid``), so that ``make figures`` computes none."""
+the figure draws them on (SAGG-RIAC: the Ant Maze), which is every method of the figure: the runs
+of ``goalgan ant-quick-grid`` are all committed, so that ``make figures`` computes none."""
 
 
 def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
@@ -87,7 +87,8 @@ def ant_missing(scale: str) -> str:
     """What fig02's sidecar says of the figure's methods it does not draw at ``scale``."""
     absent = [m for m in dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) if m not in ANT_METHODS_AT[scale]]
     if not absent:
-        return "none: every method of the figure is drawn (runs in progress as far as they got)"
+        in_progress = " (runs in progress as far as they got)" if scale == "paper" else ""
+        return f"none: every method of the figure is drawn{in_progress}"
     return (f"{', '.join(absent)}: no {scale}-scale Ant runs in the archive yet (the quick-scale Ant grid "
             "and the paper-budget queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
 
