@@ -16,26 +16,16 @@ iteration 214 (Ant Maze) and 263 (Free Ant), so the oracle runs stop there.
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, run_name, standing
+from goalgan_core.study.grid import RunSpec, Step, run_name, standing
 
 SCALE, PROFILE = "paper", "code"
 
 ORACLE_END = {"ant-maze": 214, "free-ant": 263}
 """Where the paper's oracle curves end (outer iterations)."""
-
-
-@dataclass(frozen=True)
-class Step:
-    """Runs that share their overrides, in order."""
-    name: str
-    specs: tuple[RunSpec, ...]
-    overrides: dict[str, str] = field(default_factory=dict)
 
 
 def _runs(env: str, methods: tuple[str, ...], seeds: tuple[int, ...] = (0,)) -> tuple[RunSpec, ...]:
@@ -68,17 +58,6 @@ def status(results: str | Path) -> list[dict]:
 
 def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
             log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
-    """Advance the queue: each step's unfinished runs through ``sweep.run_sweep`` (``jobs`` at a
-    time, ``threads`` each), in order, until ``deadline`` (a ``time.time()`` value): no outer
-    iteration is started that would end after it. Returns the steps' reports."""
-    reports = []
-    for step in QUEUE:
-        if deadline is not None and time.time() >= deadline:
-            break
-        log(f"ant-queue: {step.name}")
-        report = sweep.run_sweep(step.specs, SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
-                                 progress=progress, overrides=step.overrides, deadline=deadline)
-        reports.append(report)
-        if report.stopped or report.failed:  # the deadline came, or a run needs looking at
-            break
-    return reports
+    """Advance the queue step by step (``sweep.advance``, ``jobs`` runs at a time, ``threads``
+    each) until ``deadline`` (a ``time.time()`` value). Returns the steps' reports."""
+    return sweep.advance(QUEUE, SCALE, PROFILE, results, jobs, threads, deadline, log, progress)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, run_name, standing
+from goalgan_core.study.grid import RunSpec, Step, run_name, standing
 
 SCALE, PROFILE = "quick", "code"
 
@@ -40,8 +40,6 @@ def status(results: str | Path) -> list[dict]:
 
 def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
             log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
-    """Advance the grid (``sweep.run_sweep``, ``jobs`` runs at a time, ``threads`` each) until
-    ``deadline`` (a ``time.time()`` value): no outer iteration is started that would end after it.
-    Returns the sweep's report, as a list like ``ant_queue.advance``'s."""
-    return [sweep.run_sweep(specs(), SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
-                            progress=progress, deadline=deadline)]
+    """Advance the grid, one step of all its runs (``sweep.advance``, ``jobs`` runs at a time,
+    ``threads`` each), until ``deadline`` (a ``time.time()`` value). Returns the step's report."""
+    return sweep.advance([Step("", tuple(specs()))], SCALE, PROFILE, results, jobs, threads, deadline, log, progress)

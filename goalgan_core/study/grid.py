@@ -5,7 +5,7 @@ A spec's directory is ``results_tree.run_path(results, scale, profile, spec)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
 from goalgan_core.errors import ConfigError
@@ -23,6 +23,16 @@ class RunSpec:
     @property
     def task(self) -> str:
         return f"{self.env}-{self.dim}" if self.dim is not None else self.env
+
+
+@dataclass(frozen=True)
+class Step:
+    """Runs of a fixed list (a queue or a grid, ``sweep.advance``) that share their overrides, run
+    in order; ``name`` is logged when the step starts (empty: nothing is)."""
+
+    name: str
+    specs: tuple[RunSpec, ...]
+    overrides: dict[str, str] = field(default_factory=dict)
 
 
 def run_name(spec: RunSpec) -> str:

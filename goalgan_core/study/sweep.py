@@ -30,7 +30,7 @@ from typing import Callable, Optional, Sequence
 from goalgan_core.errors import ConfigError, ResultsError
 from goalgan_core.study.budget import seconds_per_iteration
 from goalgan_core.study.executors import EXECUTORS, LocalExecutor, RayExecutor
-from goalgan_core.study.grid import RunSpec, config_of, run_name
+from goalgan_core.study.grid import RunSpec, Step, config_of, run_name
 from goalgan_core.study.locks import RunLock
 from goalgan_core.study.results_tree import finished, run_path, stored_iterations
 from goalgan_core.study.status import last_coverage, run_progress, status_line
@@ -131,6 +131,26 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     finally:
         pool.close()
     return report
+
+
+def advance(steps: Sequence[Step], scale: str, profile: str, results: str | Path, jobs: int = 1, threads: int = 1,
+            deadline: Optional[float] = None, log: Callable[[str], None] = print,
+            progress: bool = True) -> list[SweepReport]:
+    """Advance a fixed list of runs (``goalgan ant-queue``, ``ant-quick-grid``, ``teacher-grid``):
+    each step's unfinished runs through ``run_sweep`` (``jobs`` at a time, ``threads`` each), in
+    order, until ``deadline`` (a ``time.time()`` value): no outer iteration is started that would
+    end after it. A step the deadline stops, or one with a failed run, is the last one started, so
+    a later step never runs ahead of an earlier one. Returns the steps' reports."""
+    reports = []
+    for step in steps:
+        if step.name:
+            log(step.name)
+        report = run_sweep(step.specs, scale, profile, results, jobs=jobs, threads=threads, log=log,
+                           progress=progress, overrides=step.overrides, deadline=deadline)
+        reports.append(report)
+        if report.stopped or report.failed:  # the deadline came, or a run needs looking at
+            break
+    return reports
 
 
 def _known(seconds: Optional[float]) -> float:

@@ -17,7 +17,7 @@ from typing import Callable, Optional, Sequence
 
 from goalgan_core.methods import BEYOND_METHODS
 from goalgan_core.study import sweep
-from goalgan_core.study.grid import RunSpec, standing
+from goalgan_core.study.grid import RunSpec, Step, standing
 from goalgan_core.study.results_tree import run_path
 
 SCALE, PROFILE = "quick", "code"
@@ -52,8 +52,6 @@ def status(results: str | Path) -> list[dict]:
 
 def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
             log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
-    """Advance the grid (``sweep.run_sweep``, ``jobs`` runs at a time, ``threads`` each) until
-    ``deadline`` (a ``time.time()`` value): no outer iteration is started that would end after it.
-    Returns the sweep's report, as a list like ``ant_queue.advance``'s."""
-    return [sweep.run_sweep(specs(), SCALE, PROFILE, results, jobs=jobs, threads=threads, log=log,
-                            progress=progress, deadline=deadline)]
+    """Advance the grid, one step of all its runs (``sweep.advance``, ``jobs`` runs at a time,
+    ``threads`` each), until ``deadline`` (a ``time.time()`` value). Returns the step's report."""
+    return sweep.advance([Step("", tuple(specs()))], SCALE, PROFILE, results, jobs, threads, deadline, log, progress)
