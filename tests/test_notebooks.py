@@ -245,3 +245,21 @@ def test_the_quick_ant_panels_draw_only_runs_the_archive_holds_finished():
     assert {s.method for s in specs} >= set(figures.VARIANTS)
     table, _ = dry_run(specs, "quick", "code", repo_root() / "results")
     assert len(table) == len(specs) and set(table["state"]) == {"done"}, table[table["state"] != "done"]
+
+
+def test_fig02_sidecar_names_each_task_s_methods_that_have_no_run_drawn():
+    """At the paper scale the queue has run some methods on one Ant task only: the sidecar must
+    say, task by task, which of the figure's methods are drawn from the paper's curves alone
+    (and never ask for SAGG-RIAC on Free Ant, which the paper's figure does not have)."""
+    import pandas as pd
+
+    from goalgan_core.study import figures
+
+    drawn = [("free-ant", "goal-gan"), ("free-ant", "uniform")] + [
+        ("ant-maze", m) for m in ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "oracle")]
+    metrics = pd.DataFrame(drawn, columns=["env", "method"])
+    note = figures.ant_missing("paper", metrics)
+    assert note.startswith("free-ant: uniform-l2, self-play, gan-fit-all, oracle; ant-maze: gan-fit-all: "), note
+    everything = pd.DataFrame(drawn + [("free-ant", m) for m in ("uniform-l2", "self-play", "gan-fit-all", "oracle")]
+                              + [("ant-maze", "gan-fit-all")], columns=["env", "method"])
+    assert figures.ant_missing("paper", everything) == "none: every method of the figure is drawn"

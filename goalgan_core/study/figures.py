@@ -70,9 +70,9 @@ ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
     "quick": ("goal-gan", "uniform", "uniform-l2", "sagg-riac", "self-play", "gan-fit-all", "oracle"),
     "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
 }
-"""The methods fig02 draws at each scale. At ``paper`` every method of the figure, as far as the
-paper-budget queue has got (``goalgan ant-queue``, docs/ant.md; drawn with ``unfinished``). At
-``quick`` the methods whose quick-scale Ant runs the archive holds for both seeds of each task
+"""The methods fig02 draws at each scale. At ``paper`` every method of the figure that the
+paper-budget queue has reached, as far as it got (``goalgan ant-queue``, docs/ant.md; drawn with
+``unfinished``; ``ant_missing`` names the rest). At ``quick`` the methods whose quick-scale Ant runs the archive holds for both seeds of each task
 the figure draws them on (SAGG-RIAC: the Ant Maze), which is every method of the figure: the runs
 of ``goalgan ant-quick-grid`` are all committed, so that ``make figures`` computes none."""
 
@@ -83,14 +83,21 @@ def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
             if not (method == "sagg-riac" and env == "free-ant") for s in seeds]
 
 
-def ant_missing(scale: str) -> str:
-    """What fig02's sidecar says of the figure's methods it does not draw at ``scale``."""
-    absent = [m for m in dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) if m not in ANT_METHODS_AT[scale]]
+def ant_missing(scale: str, metrics: pd.DataFrame) -> str:
+    """What fig02's sidecar says of the figure's methods it does not draw, task by task: those of
+    ``ANT_PANELS`` (SAGG-RIAC on the Ant Maze only) with no run in ``metrics``, the runs drawn. At
+    ``paper`` the queue has not reached every method, so the panels' lists are read off the runs,
+    not off ``ANT_METHODS_AT``."""
+    wanted = dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"])
+    absent = {env: [m for m in wanted if not (m == "sagg-riac" and env == "free-ant")
+                    and m not in set(metrics.loc[metrics["env"] == env, "method"])]
+              for env in ("free-ant", "ant-maze")}
+    absent = {env: methods for env, methods in absent.items() if methods}
     if not absent:
-        in_progress = " (runs in progress as far as they got)" if scale == "paper" else ""
-        return f"none: every method of the figure is drawn{in_progress}"
-    return (f"{', '.join(absent)}: no {scale}-scale Ant runs in the archive yet (the quick-scale Ant grid "
-            "and the paper-budget queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
+        return "none: every method of the figure is drawn"
+    listed = "; ".join(f"{env}: {', '.join(methods)}" for env, methods in absent.items())
+    return (f"{listed}: no {scale}-scale runs in the archive yet (the quick-scale Ant grid and the paper-budget "
+            "queue advance them: docs/ant.md); the paper's curves are drawn dashed instead")
 
 
 VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ("ant-maze", "free-ant"),
