@@ -59,6 +59,10 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
     assert ndim["scale"] == "smoke" and ndim["seeds"] == [0] and len(ndim["runs"]) == 20
     assert "| N1 | point-nd | goal-gan | 2 |" in (out / "REPRODUCTION.md").read_text()
     assert "code profile" in (out / "SUMMARY.md").read_text()
+    teachers = json.loads((out / "beyond01_teachers.json").read_text())
+    assert teachers["runs_per_task"] == 1  # below 5 runs a task the sidecar holds point estimates only
+    assert teachers["aggregates"] and not any(k.endswith(("_lo", "_hi")) for row in teachers["aggregates"] for k in row)
+    assert {k for row in teachers["probability_of_improvement"] for k in row} == {"X", "Y", "P(X > Y)"}
 
 
 @pytest.mark.slow

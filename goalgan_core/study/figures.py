@@ -72,9 +72,10 @@ ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
 }
 """The methods fig02 draws at each scale. At ``paper`` every method of the figure that the
 paper-budget queue has reached, as far as it got (``goalgan ant-queue``, docs/ant.md; drawn with
-``unfinished``; ``ant_missing`` names the rest). At ``quick`` the methods whose quick-scale Ant runs the archive holds for both seeds of each task
-the figure draws them on (SAGG-RIAC: the Ant Maze), which is every method of the figure: the runs
-of ``goalgan ant-quick-grid`` are all committed, so that ``make figures`` computes none."""
+``unfinished``; ``ant_missing`` names the rest). At ``quick`` the methods whose quick-scale Ant
+runs the archive holds for both seeds of each task the figure draws them on (SAGG-RIAC: the Ant
+Maze), which is every method of the figure: the runs of ``goalgan ant-quick-grid`` are all
+committed, so that ``make figures`` computes none."""
 
 
 def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
