@@ -78,10 +78,16 @@ Maze), which is every method of the figure: the runs of ``goalgan ant-quick-grid
 committed, so that ``make figures`` computes none."""
 
 
+def in_ant_figure(method: str, env: str) -> bool:
+    """Whether Fig. 2 has ``method`` on ``env``: every method on both tasks but SAGG-RIAC, which
+    the paper runs on the Ant Maze only."""
+    return not (method == "sagg-riac" and env == "free-ant")
+
+
 def ant_figure_specs(scale: str, seeds: Sequence[int]) -> list[RunSpec]:
     """fig02's runs at a scale: each of its methods on both tasks (SAGG-RIAC on the Ant Maze only)."""
     return [RunSpec(env, method, s) for env in ("free-ant", "ant-maze") for method in ANT_METHODS_AT[scale]
-            if not (method == "sagg-riac" and env == "free-ant") for s in seeds]
+            if in_ant_figure(method, env) for s in seeds]
 
 
 def ant_missing(scale: str, metrics: pd.DataFrame) -> str:
@@ -90,8 +96,8 @@ def ant_missing(scale: str, metrics: pd.DataFrame) -> str:
     ``paper`` the queue has not reached every method, so the panels' lists are read off the runs,
     not off ``ANT_METHODS_AT``."""
     wanted = dict.fromkeys(ANT_PANELS["baselines"] + ANT_PANELS["ablations"])
-    absent = {env: [m for m in wanted if not (m == "sagg-riac" and env == "free-ant")
-                    and m not in set(metrics.loc[metrics["env"] == env, "method"])]
+    drawn = metrics.groupby("env")["method"].unique()
+    absent = {env: [m for m in wanted if in_ant_figure(m, env) and m not in drawn.get(env, [])]
               for env in ("free-ant", "ant-maze")}
     absent = {env: methods for env, methods in absent.items() if methods}
     if not absent:
