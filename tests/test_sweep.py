@@ -233,10 +233,10 @@ def test_a_new_run_projects_its_first_training_iteration_at_the_sweeps_projectio
     spec = GRID[0]
     stopped = execute_run(spec, SCALE, PROFILE, str(tmp_path / "a"), deadline=time.time() + 60,
                           expected_seconds=3600.0)
-    assert stopped["status"] == "stopped"
+    assert (stopped["status"], stopped["by"]) == ("stopped", "deadline")
     assert list(RunStore(run_path(tmp_path / "a", SCALE, PROFILE, spec)).read_metrics()["outer_iteration"]) == [0]
     trained = execute_run(spec, SCALE, PROFILE, str(tmp_path / "b"), until_iteration=2, deadline=time.time() + 60)
-    assert trained["status"] == "stopped"  # by until_iteration
+    assert (trained["status"], trained["by"]) == ("stopped", "until_iteration")
     assert list(RunStore(run_path(tmp_path / "b", SCALE, PROFILE, spec)).read_metrics()["outer_iteration"]) == [0, 1, 2]
 
 
@@ -251,3 +251,49 @@ def test_a_sweep_starts_no_run_whose_next_iteration_would_end_after_the_deadline
     report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
                        deadline=time.time() + 60)
     assert len(report.stopped) == len(GRID) and not report.done and not list(tmp_path.rglob("config.json"))
+
+
+class _ScriptedPool:
+    """An in-process stand-in for the sweep's executor: each submitted run at once returns the
+    next scripted result, and the specs submitted are recorded."""
+
+    def __init__(self, results: list[dict]) -> None:
+        self.results, self.submitted = list(results), []
+
+    def submit(self, spec, *args):
+        self.submitted.append(spec)
+        return len(self.submitted) - 1
+
+    def wait(self, handles, timeout):
+        return list(handles), []
+
+    def result(self, handle):
+        return self.results[handle]
+
+    def interrupt(self, handles):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_a_sweep_starts_no_run_after_one_the_deadline_stopped(tmp_path, monkeypatch):
+    """Every run is projected to fit (0 s an iteration), but the first one comes back stopped by
+    the deadline: the runs after it are not started, though a new run's first iteration might
+    fit in what is left, and all are reported as stopped. A run stopped by ``until_iteration``
+    leaves the rest of the grid to run."""
+    import goalgan_core.study.sweep as sweep_module
+
+    monkeypatch.setattr(sweep_module, "seconds_per_iteration", lambda specs, *a: {s: 0.0 for s in specs})
+    by_deadline = _ScriptedPool([{"status": "stopped", "by": "deadline"}])
+    monkeypatch.setattr(sweep_module, "LocalExecutor", lambda jobs, threads: by_deadline)
+    report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
+                       deadline=time.time() + 600)
+    assert by_deadline.submitted == GRID[:1]
+    assert report.stopped == GRID and not report.done
+
+    by_count = _ScriptedPool([{"status": "stopped", "by": "until_iteration"}] * len(GRID))
+    monkeypatch.setattr(sweep_module, "LocalExecutor", lambda jobs, threads: by_count)
+    report = run_sweep(GRID, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None,
+                       until_iteration=1, deadline=time.time() + 600)
+    assert by_count.submitted == GRID and report.stopped == GRID

@@ -53,7 +53,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
     run (default: the cores / jobs locally, 1 on Ray). ``until_iteration`` and ``deadline`` are
     each run's stop conditions (``run_experiment``); once a run's next outer iteration, at its
     projected seconds (``budget.projection``), would end after the deadline, neither it nor any
-    run after it in ``specs`` is started."""
+    run after it in ``specs`` is started; nor is any once a run has stopped by the deadline."""
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor {executor!r} is unknown; choose one of {', '.join(EXECUTORS)}")
     if jobs < 1:
@@ -118,6 +118,11 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
                 elif status == "stopped":
                     report.stopped.append(spec)
                     log(f"stopped {run_name(spec)} by the stop condition: continue with the same command")
+                    if result.get("by") == "deadline":
+                        # the deadline has come for this run, so no later one is started either,
+                        # though a short first iteration might fit: the grid keeps its order
+                        report.stopped += queue + [s for _, s in busy]
+                        queue, busy = [], []
                 elif status == "skipped":
                     report.skipped.append(spec)
                 elif status == "busy":  # another process holds its lock: retry later

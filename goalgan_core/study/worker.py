@@ -28,7 +28,8 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                 deadline: Optional[float] = None, expected_seconds: Optional[float] = None) -> dict:
     """Run (or finish) one run under its lock. Returns {'status': done|stopped|skipped|busy|failed,
     ...}. ``overrides`` are ``--set`` values applied to every run of the sweep; ``until_iteration``
-    and ``deadline`` are the stop conditions of ``run_experiment`` ('stopped': not finished), and
+    and ``deadline`` are the stop conditions of ``run_experiment`` ('stopped': not finished, with
+    'by' naming the condition that stopped it), and
     ``expected_seconds`` what the deadline projects an outer iteration of a new run to take."""
     import torch
 
@@ -69,8 +70,10 @@ def execute_run(spec: RunSpec, scale: str, profile: str, root: str,
                 add_budget(out, time.process_time() - cpu0, time.perf_counter() - wall0)
         with contextlib.suppress(FileNotFoundError):
             (out / "error.txt").unlink()
-        if int(metrics["outer_iteration"].iloc[-1]) < total:
-            return {"status": "stopped"}
+        last = int(metrics["outer_iteration"].iloc[-1])
+        if last < total:
+            reached = until_iteration is not None and last >= until_iteration
+            return {"status": "stopped", "by": "until_iteration" if reached else "deadline"}
         return {"status": "done"}
     except Exception as err:
         last = str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__
