@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid ant-quick-grid clean-venv
+.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid ant-quick-grid canonical clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -54,6 +54,12 @@ teacher-grid: venv
 # method's four runs together, one run at a time at one thread, until MINUTES have passed
 ant-quick-grid: venv
 	$(VENV)/bin/goalgan ant-quick-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
+
+# the canonical recompute (docs/figures.md): every stale run of the quick-scale archive recomputed
+# from its seed under today's pin and routes, one at a time at one thread, each put in the stored
+# run's place as it finishes, until MINUTES have passed; run it again to continue
+canonical: venv
+	$(VENV)/bin/goalgan canonical --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

@@ -104,7 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
               "teacher-grid": "advance the runs of the later teachers' comparison (every teacher, Goal GAN and "
                               "uniform on the point-mass tasks, 5 seeds; docs/results.md) until the stop condition",
               "ant-quick-grid": "advance the quick-scale Ant grid (every method but Goal GAN and uniform on both Ant "
-                                "tasks, seeds 0-1, a method's four runs together; docs/ant.md) until the stop condition"}
+                                "tasks, seeds 0-1, a method's four runs together; docs/ant.md) until the stop condition",
+              "canonical": "recompute every stale run of the quick-scale archive (other numerics than today's pin, or "
+                           "another config or route than goalgan run gives today) and put it in the stored run's "
+                           "place once it finishes (docs/figures.md) until the stop condition"}
     for name, text in queues.items():
         queue = sub.add_parser(name, help=text)
         queue.add_argument("--out", default="results", help="results tree (default: results)")
@@ -284,7 +287,8 @@ def _sweep(args: argparse.Namespace) -> int:
     return 1 if report.failed else 0
 
 
-QUEUES = {"ant-queue": "ant_queue", "teacher-grid": "teacher_grid", "ant-quick-grid": "ant_quick_grid"}
+QUEUES = {"ant-queue": "ant_queue", "teacher-grid": "teacher_grid", "ant-quick-grid": "ant_quick_grid",
+          "canonical": "canonical"}
 """The commands that advance a fixed list of runs, and their modules in ``goalgan_core.study``."""
 
 

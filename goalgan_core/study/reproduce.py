@@ -19,6 +19,7 @@ from goalgan_core import numerics
 from goalgan_core.config import without_route
 from goalgan_core.errors import GoalGANError
 from goalgan_core.results import RunStore, machine
+from goalgan_core.study.canonical import STAGING
 
 MACHINE_COLUMNS = ("wall_time_s",)
 """Metrics that measure the machine, not the run."""
@@ -182,7 +183,7 @@ def shipped_runs(results: str | Path, method: str | None = None) -> list[Path]:
     spot check takes Goal GAN's, which reach every kernel: GAN, TRPO, policy)."""
     runs = []
     for config in sorted(Path(results).rglob("config.json")):
-        if REFERENCE in config.relative_to(results).parts[:1]:
+        if config.relative_to(results).parts[0] in (REFERENCE, STAGING):
             continue
         if method is not None and RunStore(config.parent).read_config().run.method != method:
             continue

@@ -1,0 +1,152 @@
+"""The canonical recompute (``goalgan canonical``, docs/figures.md): every stored run of the
+quick-scale archive that was not computed the way a run of today's code computes it, recomputed
+from its seed and put in its place, so that a run of the README's command gives the shipped
+numbers and ``goalgan reproduce`` says identical for every shipped run on every CPU kind the pin
+holds on.
+
+A stored run is *stale* (``stale``) where its config.json records other numerics than the pin of
+today (``numerics.PIN``, pinned mode) or a config other than the one ``goalgan run`` builds for
+its (task, method, seed) today, route keys included (``config.ROUTE_KEYS``: the whole-batch
+point-mass TRPO, torch's products or forward passes). A run that is current is left alone.
+
+Each stale run is recomputed into the staging tree ``<results>/canonical/`` (the same layout),
+one run after another, resumably, and the moment it finishes it replaces the stored run
+(``promote``): until then every figure keeps drawing the stored run, never a partial one. The
+order: the run the README's command reproduces (``FIRST``), the point-mass Goal GAN and uniform runs first (the teacher comparison reuses them), then
+the point mass's other paper methods, the later teachers, and the Ant; within a group the
+cheapest run first (by its stored seconds), so the spot check of ``make figures`` (the cheapest
+Goal GAN run) is among the first recomputed.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Callable, Optional
+
+from goalgan_core import numerics
+from goalgan_core.errors import GoalGANError
+from goalgan_core.methods import BEYOND_METHODS
+from goalgan_core.results import RunStore
+from goalgan_core.study import sweep
+from goalgan_core.study.grid import RunSpec, config_of, run_name
+from goalgan_core.study.results_tree import finished, run_path, stored_iterations, task_env_dim
+
+SCALE, PROFILE = "quick", "code"
+
+STAGING = "canonical"
+"""The staging tree under a results tree: ``<results>/canonical/<scale>/<profile>/...``."""
+
+ANT_TASKS = ("ant-maze", "free-ant")
+
+FIRST = (RunSpec("point-maze", "goal-gan", 0),)
+"""Recomputed before every other: the run the README's command reproduces and ``make figures``
+spot-checks."""
+
+
+def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
+    """Whether a stored run was computed otherwise than today's code computes its spec: other
+    numerics than the pin of today, or another config (route keys included)."""
+    store = RunStore(run_dir)
+    manifest = store.read_manifest()
+    recorded = manifest.get("numerics") or {}
+    if recorded.get("mode") != "pinned" or recorded.get("pin") != numerics.PIN:
+        return True
+    return store.read_config(manifest).to_dict() != config_of(spec, scale, profile).to_dict()
+
+
+def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
+    """Every run stored under ``<results>/<scale>/<profile>``, as the spec it is a run of."""
+    specs = []
+    for config in sorted((Path(results) / scale / profile).glob("*/*/seed_*/config.json")):
+        run = config.parent
+        env, dim = task_env_dim(run.parent.parent.name)
+        specs.append(RunSpec(env, run.parent.name, int(run.name.split("_", 1)[1]),
+                             dim if env == "point-nd" else None))
+    return specs
+
+
+def _group(spec: RunSpec) -> int:
+    if spec in FIRST:
+        return -1
+    if spec.env in ANT_TASKS:
+        return 3
+    if spec.method in ("goal-gan", "uniform"):
+        return 0
+    return 2 if spec.method in BEYOND_METHODS else 1
+
+
+def _stored_seconds(run_dir: Path) -> float:
+    metrics = RunStore(run_dir).read_metrics()
+    return float(metrics["wall_time_s"].iloc[-1]) if len(metrics) and "wall_time_s" in metrics else float("inf")
+
+
+def specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
+    """The stale runs of the archive, in the order they are recomputed (module docstring); a run
+    already staged stays in the list until it is promoted."""
+    out = []
+    for spec in stored_specs(results, scale, profile):
+        live = run_path(results, scale, profile, spec)
+        if stale(live, spec, scale, profile):
+            out.append((_group(spec), _stored_seconds(live), run_name(spec), spec))
+    return [spec for *_, spec in sorted(out, key=lambda row: row[:3])]
+
+
+def staging(results: str | Path) -> Path:
+    return Path(results) / STAGING
+
+
+def promote(results: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> Path:
+    """Put a finished staged run in the place of the stored one: the stored directory is moved
+    aside, the staged one renamed into its place, then the old one removed (a crash between the
+    two renames leaves both, and the next call finishes the move). Its state.pt goes: a finished
+    quick-scale run keeps no resumable state."""
+    staged = run_path(staging(results), scale, profile, spec)
+    live = run_path(results, scale, profile, spec)
+    for name in ("state.pt", ".lock", ".progress.json"):
+        (staged / name).unlink(missing_ok=True)
+    aside = staging(results) / ".replaced" / run_name(spec)
+    if live.exists():
+        if aside.exists():
+            shutil.rmtree(aside)
+        aside.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(live, aside)
+    os.replace(staged, live)
+    shutil.rmtree(aside, ignore_errors=True)
+    return live
+
+
+def status(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[dict]:
+    """Each stale run with its iterations recomputed so far and its total, in recompute order."""
+    rows = []
+    for spec in specs(results, scale, profile):
+        staged = run_path(staging(results), scale, profile, spec)
+        rows.append({"run": run_name(spec), "done": max(0, stored_iterations(staged)),
+                     "total": config_of(spec, scale, profile).run.outer_iterations})
+    return rows
+
+
+def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+            log: Callable[[str], None] = print, progress: bool = True, scale: str = SCALE,
+            profile: str = PROFILE) -> list[sweep.SweepReport]:
+    """Recompute the stale runs in order, one at a time (``jobs`` is taken for the queues' common
+    signature: a run is promoted the moment it finishes, so they go one by one), until
+    ``deadline``; each finished run replaces the stored one. Returns one report per run started."""
+    reports = []
+    for spec in specs(results, scale, profile):
+        staged = run_path(staging(results), scale, profile, spec)
+        total = config_of(spec, scale, profile).run.outer_iterations
+        if not finished(staged, total):
+            report = sweep.run_sweep([spec], scale, profile, staging(results), jobs=1, threads=threads, log=log,
+                                     progress=progress, deadline=deadline)
+            reports.append(report)
+            if report.stopped or report.failed:
+                break
+        try:
+            promote(results, spec, scale, profile)
+        except (OSError, GoalGANError) as err:
+            log(f"goalgan: error: could not put {staged} in place of the stored run: {err}")
+            break
+        log(f"promoted {run_name(spec)}: the recomputed run replaces the stored one")
+    return reports

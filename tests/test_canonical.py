@@ -1,0 +1,81 @@
+"""The canonical recompute (study/canonical.py): which stored runs are stale, that a stale run is
+recomputed beside the stored one and replaces it only once finished, and that the shipped
+quick-scale archive is on its way to one computation."""
+
+import json
+import time
+
+import pytest
+
+from goalgan_core import numerics
+from goalgan_core.results import RunStore
+from goalgan_core.study import canonical
+from goalgan_core.study.grid import RunSpec, config_of
+from goalgan_core.study.results_tree import finished, run_path
+from goalgan_core.study.sweep import run_sweep
+
+SCALE, PROFILE = "smoke", "code"
+SPECS = [RunSpec("point-nd", "uniform", 0, 2), RunSpec("point-nd", "uniform", 1, 2)]
+
+
+def _edit_manifest(run_dir, edit) -> None:
+    path = run_dir / "config.json"
+    manifest = json.loads(path.read_text())
+    edit(manifest)
+    path.write_text(json.dumps(manifest))
+
+
+@pytest.fixture
+def tree(tmp_path):
+    report = run_sweep(SPECS, SCALE, PROFILE, tmp_path, jobs=1, progress=False, log=lambda _: None)
+    assert len(report.done) == len(SPECS)
+    return tmp_path
+
+
+def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
+    current, other = (run_path(tree, SCALE, PROFILE, s) for s in SPECS)
+    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)
+    assert canonical.specs(tree, SCALE, PROFILE) == []
+
+    _edit_manifest(other, lambda m: m["numerics"].update(pin=numerics.PIN - 1))
+    assert canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    _edit_manifest(other, lambda m: m["numerics"].update(pin=numerics.PIN))
+    assert not canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    _edit_manifest(other, lambda m: m.pop("numerics"))  # computed before the pin existed
+    assert canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    assert canonical.specs(tree, SCALE, PROFILE) == [SPECS[1]]
+
+    _edit_manifest(current, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: route 0
+    assert config_of(SPECS[0], SCALE, PROFILE).trpo.chunk_rows != 0
+    assert canonical.stale(current, SPECS[0], SCALE, PROFILE)
+
+
+@pytest.mark.slow
+def test_a_stale_run_is_recomputed_beside_the_stored_one_and_replaces_it_once_finished(tree):
+    spec = SPECS[1]
+    live = run_path(tree, SCALE, PROFILE, spec)
+    expected = RunStore(live).read_metrics().drop(columns=["wall_time_s"])
+    _edit_manifest(live, lambda m: m.pop("numerics"))
+
+    # past its deadline nothing starts, and the stored run stays as it is
+    canonical.advance(tree, deadline=time.time() - 1, log=lambda _: None, progress=False, scale=SCALE, profile=PROFILE)
+    assert "numerics" not in RunStore(live).read_manifest()
+    assert not finished(run_path(canonical.staging(tree), SCALE, PROFILE, spec))
+
+    lines = []
+    canonical.advance(tree, log=lines.append, progress=False, scale=SCALE, profile=PROFILE)
+    assert any(line.startswith("promoted point-nd-2/uniform/seed_1") for line in lines)
+    assert RunStore(live).read_manifest()["numerics"]["pin"] == numerics.PIN
+    assert not (live / "state.pt").exists() and not run_path(canonical.staging(tree), SCALE, PROFILE, spec).exists()
+    recomputed = RunStore(live).read_metrics().drop(columns=["wall_time_s"])
+    assert recomputed.equals(expected)  # the same seed and code: the same numbers
+    assert canonical.specs(tree, SCALE, PROFILE) == []
+
+
+def test_the_staging_tree_is_not_a_shipped_run(tree):
+    from goalgan_core.study.reproduce import shipped_runs
+
+    staged = run_path(canonical.staging(tree), SCALE, PROFILE, SPECS[0])
+    staged.parent.mkdir(parents=True)
+    run_path(tree, SCALE, PROFILE, SPECS[0]).rename(staged)
+    assert shipped_runs(tree) == [run_path(tree, SCALE, PROFILE, SPECS[1])]
