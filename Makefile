@@ -22,12 +22,14 @@ test: venv
 	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 # ends with two checks whose verdicts are printed (docs/figures.md): the reference runs recomputed
-# bit for bit under the numerics pin, and the first outer iterations of the cheapest stored Goal GAN
-# run (GAN, TRPO and policy kernels), which says whether it was stored with the same numerics
+# bit for bit under the numerics pin, and the first outer iteration of the shipped run the README's
+# command gives (Goal GAN on the point maze, seed 0: GAN, TRPO and policy kernels), whose verdict
+# names the numerics it was stored with
+SPOT_CHECK ?= $(RESULTS)/quick/code/point-maze/goal-gan/seed_0
 figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
 	-$(VENV)/bin/goalgan reproduce --reference $(RESULTS) --no-progress
-	-$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --method goal-gan --cheapest 1 --until-iteration 1 --no-progress
+	-$(VENV)/bin/goalgan reproduce $(SPOT_CHECK) --until-iteration 1 --no-progress
 
 # the paper-scale figures that have paper-budget runs (docs/ant.md), redrawn into paper_figures/paper/
 # from the runs as far as they got; computes nothing

@@ -262,9 +262,12 @@ def describe(s: dict | None) -> str:
 
 
 def cpu_kind() -> str:
-    """This CPU's kind, as the docs list where the reference runs held: vendor, model name and
-    the widest vector extension its libraries would pick without the pin."""
+    """This CPU's kind, as ``results/reference/held_on.json`` lists those the reference runs held
+    on: vendor, model name, family and model numbers, and the widest vector extension its
+    libraries would pick without the pin. The numbers are needed: two AMD EPYCs of other families
+    (25 and 26) share their model name and vector width."""
     info = cpuinfo()
     flags = set(info.get("flags", "").split())
     width = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "no AVX2"
-    return f"{info.get('vendor_id', platform.machine())} {info.get('model name', platform.processor())}, {width}"
+    numbers = f"family {info.get('cpu family', '?')} model {info.get('model', '?')}"
+    return f"{info.get('vendor_id', platform.machine())} {info.get('model name', platform.processor())}, {numbers}, {width}"

@@ -87,7 +87,7 @@ def package_versions() -> dict[str, str]:
 
 
 def machine() -> dict[str, str]:
-    """The CPU, its kind (``numerics.cpu_kind``: vendor, model and vector width, as
+    """The CPU, its kind (``numerics.cpu_kind``: vendor, model name, family, model and vector width, as
     ``results/reference/held_on.json`` names the kinds the pin holds on) and the numerical kernels
     it selects: numpy's BLAS (OpenBLAS picks a kernel per CPU family) and torch's vectorised code.
     Natively, runs are bit-identical only where these match: the same config and seed on another

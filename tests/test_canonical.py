@@ -79,3 +79,31 @@ def test_the_staging_tree_is_not_a_shipped_run(tree):
     staged.parent.mkdir(parents=True)
     run_path(tree, SCALE, PROFILE, SPECS[0]).rename(staged)
     assert shipped_runs(tree) == [run_path(tree, SCALE, PROFILE, SPECS[1])]
+
+
+def _shipped(*parts):
+    from goalgan_core.study.figures import repo_root
+
+    return repo_root() / "results" / "quick" / "code" / parts[0] / parts[1] / f"seed_{parts[2]}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env, method, seed, iterations", [("point-maze", "goal-gan", 0, 2),
+                                                           ("ant-maze", "goal-gan-progress", 1, 1)])
+def test_the_readme_command_gives_the_shipped_runs_numbers(tmp_path, env, method, seed, iterations):
+    """README: `goalgan run --env point-maze --method goal-gan --scale quick --seed 0` gives the
+    shipped run's metrics, time columns aside (one point-mass and one Ant run of the archive,
+    their first outer iterations)."""
+    from goalgan_core.cli import main
+    from goalgan_core.study.reproduce import compare_metrics
+
+    shipped = _shipped(env, method, seed)
+    assert not canonical.stale(shipped, RunSpec(env, method, seed))  # recomputed under today's pin and routes
+    out = tmp_path / "run"
+    assert main(["run", "--env", env, "--method", method, "--scale", "quick", "--seed", str(seed),
+                 "--until-iteration", str(iterations), "--out", str(out), "--no-progress"]) == 0
+    stored = RunStore(shipped).read_metrics()
+    stored = stored[stored["outer_iteration"] <= iterations]
+    recomputed = RunStore(out).read_metrics()
+    assert len(recomputed) == len(stored) == iterations + 1
+    assert compare_metrics(stored, recomputed) == (None, ())

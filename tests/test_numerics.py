@@ -116,6 +116,20 @@ def test_the_reference_runs_recompute_bit_for_bit_on_the_cpu_kinds_they_held_on(
     assert all(v.first_difference is None for v in verdicts), [str(v) for v in verdicts]
 
 
+def test_the_cpu_kind_tells_apart_two_cpus_of_one_model_name_and_width(monkeypatch):
+    """Two AMD EPYCs of families 25 and 26 share the model name "AMD EPYC" and AVX-512; the pin
+    held on both, but a list of where it held must say which was checked."""
+    def kind(family, model, flags):
+        info = {"vendor_id": "AuthenticAMD", "model name": "AMD EPYC", "cpu family": family, "model": model,
+                "flags": flags}
+        monkeypatch.setattr(numerics, "cpuinfo", lambda: info)
+        return numerics.cpu_kind()
+
+    zen4, zen5, zen3 = kind("25", "17", "fma avx2 avx512f"), kind("26", "2", "fma avx2 avx512f"), kind("25", "1", "avx2")
+    assert len({zen4, zen5, zen3}) == 3
+    assert zen5 == "AuthenticAMD AMD EPYC, family 26 model 2, AVX-512" and zen3.endswith("AVX2")
+
+
 def test_the_square_roots_on_the_computing_path_are_the_correctly_rounded_ones():
     """learner.exact.sqrt against Python's math.sqrt (IEEE 754's correctly rounded root; a float32
     input's root in float64, rounded once to float32, is its correctly rounded float32 root):
