@@ -303,6 +303,9 @@ def _queue(args: argparse.Namespace) -> int:
         import pandas as pd
 
         print(pd.DataFrame(rows).to_string(index=False), flush=True)
+        if rows and "left_h" in rows[0]:
+            print(f"about {sum(r['left_h'] for r in rows):.1f} core-hours left (each run at its method's measured "
+                  "seconds per outer iteration on its task)")
         return 0
     if args.jobs < 1 or args.threads < 1:
         raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")

@@ -11,16 +11,21 @@ from goalgan_core.study.costs import method_costs
 
 
 def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_papers_curve_ends(tmp_path):
-    runs = [r["run"] for r in ant_queue.status(tmp_path)]
-    assert runs[:4] == ["ant-maze/sagg-riac/seed_0", "ant-maze/self-play/seed_0", "ant-maze/uniform-l2/seed_0",
-                        "ant-maze/oracle/seed_0"]
-    assert runs[4:12] == [f"{env}/{m}/seed_{s}" for env in ("ant-maze", "free-ant") for m in ("goal-gan", "uniform")
-                          for s in (1, 2)]
-    assert runs[12:15] == ["free-ant/self-play/seed_0", "free-ant/uniform-l2/seed_0", "free-ant/oracle/seed_0"]
-    assert len(runs) == len(set(runs)) == 21 and "free-ant/sagg-riac/seed_0" not in runs
-    totals = {r["run"]: r["total"] for r in ant_queue.status(tmp_path)}
-    assert totals["ant-maze/oracle/seed_0"] == 214 and totals["free-ant/oracle/seed_0"] == 263
+    rows = ant_queue.status(tmp_path)
+    runs = [r["run"] for r in rows]
+    first = {run: i for i, run in reversed(list(enumerate(runs)))}
+    assert len(runs) == len(set(runs)) and "free-ant/sagg-riac/seed_0" not in runs  # Free Ant's panels have none
+    # the Ant Maze's Fig. 2 comparison first, then the seeds of the two methods every panel has, then
+    # Free Ant's baselines, then the seeds that decide the disputed ordering steps, then the ablations
+    assert max(first[f"ant-maze/{m}/seed_0"] for m in ("sagg-riac", "self-play", "uniform-l2", "oracle")) \
+        < min(first[f"{env}/{m}/seed_{s}"] for env in ("ant-maze", "free-ant") for m in ("goal-gan", "uniform")
+              for s in (1, 2))
+    assert first["free-ant/uniform/seed_2"] < first["free-ant/self-play/seed_0"] < first["ant-maze/sagg-riac/seed_1"]
+    assert first["ant-maze/self-play/seed_2"] < first["ant-maze/gan-fit-all/seed_0"]
+    totals = {r["run"]: r["total"] for r in rows}
+    assert totals["ant-maze/oracle/seed_0"] == 214 and totals["free-ant/oracle/seed_0"] == 263  # the paper's curves
     assert {t for r, t in totals.items() if "oracle" not in r} == {300}
+    assert all(r["left_h"] > 0 for r in rows)  # nothing stored: every run has its whole cost ahead
 
 
 def test_the_quick_grid_runs_each_methods_four_runs_together_with_the_oracle_last(tmp_path, capsys):

@@ -45,6 +45,10 @@ def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
     assert canonical.stale(other, SPECS[1], SCALE, PROFILE)
     assert canonical.specs(tree, SCALE, PROFILE) == [SPECS[1]]
 
+    length = config_of(SPECS[0], SCALE, PROFILE).run.outer_iterations
+    _edit_manifest(current, lambda m: m["config"]["run"].update(outer_iterations=length - 1))
+    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)  # a run's length is its stop rule: kept
+    assert canonical.overrides(current, SPECS[0], SCALE, PROFILE) == {"run.outer_iterations": str(length - 1)}
     _edit_manifest(current, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: route 0
     assert config_of(SPECS[0], SCALE, PROFILE).trpo.chunk_rows != 0
     assert canonical.stale(current, SPECS[0], SCALE, PROFILE)
@@ -58,12 +62,12 @@ def test_a_stale_run_is_recomputed_beside_the_stored_one_and_replaces_it_once_fi
     _edit_manifest(live, lambda m: m.pop("numerics"))
 
     # past its deadline nothing starts, and the stored run stays as it is
-    canonical.advance(tree, deadline=time.time() - 1, log=lambda _: None, progress=False, scale=SCALE, profile=PROFILE)
+    canonical.recompute(tree, deadline=time.time() - 1, log=lambda _: None, progress=False, scale=SCALE, profile=PROFILE)
     assert "numerics" not in RunStore(live).read_manifest()
     assert not finished(run_path(canonical.staging(tree), SCALE, PROFILE, spec))
 
     lines = []
-    canonical.advance(tree, log=lines.append, progress=False, scale=SCALE, profile=PROFILE)
+    canonical.recompute(tree, log=lines.append, progress=False, scale=SCALE, profile=PROFILE)
     assert any(line.startswith("promoted point-nd-2/uniform/seed_1") for line in lines)
     assert RunStore(live).read_manifest()["numerics"]["pin"] == numerics.PIN
     assert not (live / "state.pt").exists() and not run_path(canonical.staging(tree), SCALE, PROFILE, spec).exists()

@@ -91,6 +91,7 @@ def test_a_verdict_across_numerics_says_so_and_measures_the_spread_of_the_stored
     text = str(verdict)
     assert text.startswith("other numerics (stored native (not recorded), recomputed pinned")
     assert f"within the range of the 3 stored seeds of this config at {inside} of 5 outer iterations" in text
+    assert f"GOALGAN_NUMERICS=native on the CPU kind it recorded ({numerics.cpu_kind()})" in text
 
 
 @pytest.mark.slow

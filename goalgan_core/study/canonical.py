@@ -23,7 +23,7 @@ from __future__ import annotations
 import os
 import shutil
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
@@ -45,15 +45,26 @@ FIRST = (RunSpec("point-maze", "goal-gan", 0),)
 spot-checks."""
 
 
+def overrides(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> dict[str, str]:
+    """What a stored run's recompute sets beside its spec's config: its length, where the run was
+    made to stop elsewhere (the paper-budget oracle at the end of the paper's curve). How long a
+    run goes is its stop rule, not how it computes, so it is kept, not judged."""
+    stored = int(RunStore(run_dir).read_manifest()["config"]["run"]["outer_iterations"])
+    default = config_of(spec, scale, profile).run.outer_iterations
+    return {} if stored == default else {"run.outer_iterations": str(stored)}
+
+
 def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
     """Whether a stored run was computed otherwise than today's code computes its spec: other
-    numerics than the pin of today, or another config (route keys included)."""
+    numerics than the pin of today, or another config (route keys included; its length aside,
+    ``overrides``)."""
     store = RunStore(run_dir)
     manifest = store.read_manifest()
     recorded = manifest.get("numerics") or {}
     if recorded.get("mode") != "pinned" or recorded.get("pin") != numerics.PIN:
         return True
-    return store.read_config(manifest).to_dict() != config_of(spec, scale, profile).to_dict()
+    today = config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile))
+    return store.read_config(manifest).to_dict() != today.to_dict()
 
 
 def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
@@ -82,11 +93,14 @@ def _stored_seconds(run_dir: Path) -> float:
     return float(metrics["wall_time_s"].iloc[-1]) if len(metrics) and "wall_time_s" in metrics else float("inf")
 
 
-def specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
-    """The stale runs of the archive, in the order they are recomputed (module docstring); a run
-    already staged stays in the list until it is promoted."""
+def specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE,
+          tasks: Optional[Sequence[str]] = None) -> list[RunSpec]:
+    """The stale runs of the archive (of ``tasks`` only, where given), in the order they are
+    recomputed (module docstring); a run already staged stays in the list until it is promoted."""
     out = []
     for spec in stored_specs(results, scale, profile):
+        if tasks is not None and spec.task not in tasks:
+            continue
         live = run_path(results, scale, profile, spec)
         if stale(live, spec, scale, profile):
             out.append((_group(spec), _stored_seconds(live), run_name(spec), spec))
@@ -117,29 +131,32 @@ def promote(results: str | Path, spec: RunSpec, scale: str = SCALE, profile: str
     return live
 
 
-def status(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[dict]:
+def stale_status(results: str | Path, scale: str = SCALE, profile: str = PROFILE,
+                 tasks: Optional[Sequence[str]] = None) -> list[dict]:
     """Each stale run with its iterations recomputed so far and its total, in recompute order."""
     rows = []
-    for spec in specs(results, scale, profile):
+    for spec in specs(results, scale, profile, tasks):
         staged = run_path(staging(results), scale, profile, spec)
+        extra = overrides(run_path(results, scale, profile, spec), spec, scale, profile)
         rows.append({"run": run_name(spec), "done": max(0, stored_iterations(staged)),
-                     "total": config_of(spec, scale, profile).run.outer_iterations})
+                     "total": config_of(spec, scale, profile, extra).run.outer_iterations})
     return rows
 
 
-def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
-            log: Callable[[str], None] = print, progress: bool = True, scale: str = SCALE,
-            profile: str = PROFILE) -> list[sweep.SweepReport]:
-    """Recompute the stale runs in order, one at a time (``jobs`` is taken for the queues' common
-    signature: a run is promoted the moment it finishes, so they go one by one), until
-    ``deadline``; each finished run replaces the stored one. Returns one report per run started."""
+def recompute(results: str | Path, threads: int = 1, deadline: Optional[float] = None,
+              log: Callable[[str], None] = print, progress: bool = True, scale: str = SCALE,
+              profile: str = PROFILE, tasks: Optional[Sequence[str]] = None) -> list[sweep.SweepReport]:
+    """Recompute the stale runs of ``<results>/<scale>/<profile>`` (of ``tasks`` only, where
+    given) in order, one at a time, until ``deadline``; each finished run replaces the stored one
+    at once. Returns one report per run started."""
     reports = []
-    for spec in specs(results, scale, profile):
+    for spec in specs(results, scale, profile, tasks):
         staged = run_path(staging(results), scale, profile, spec)
-        total = config_of(spec, scale, profile).run.outer_iterations
+        extra = overrides(run_path(results, scale, profile, spec), spec, scale, profile)
+        total = config_of(spec, scale, profile, extra).run.outer_iterations
         if not finished(staged, total):
             report = sweep.run_sweep([spec], scale, profile, staging(results), jobs=1, threads=threads, log=log,
-                                     progress=progress, deadline=deadline)
+                                     progress=progress, overrides=extra, deadline=deadline)
             reports.append(report)
             if report.stopped or report.failed:
                 break
@@ -149,4 +166,28 @@ def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Opti
             log(f"goalgan: error: could not put {staged} in place of the stored run: {err}")
             break
         log(f"promoted {run_name(spec)}: the recomputed run replaces the stored one")
+    return reports
+
+
+PARTS: tuple[tuple[str, Optional[tuple[str, ...]]], ...] = ((SCALE, None), ("paper", ("multi-path-maze",)))
+"""What ``goalgan canonical`` recomputes, in order: every stale run of the quick-scale archive, then
+the paper-budget multi-path maze runs (supp. Fig. 12). The paper-budget Ant runs are recomputed at
+the end of the Ant queue (``ant_queue``), by the core that holds it."""
+
+
+def status(results: str | Path) -> list[dict]:
+    """Each stale run of ``PARTS`` with its iterations recomputed so far and its total."""
+    return [{"scale": scale, **row} for scale, tasks in PARTS for row in stale_status(results, scale, PROFILE, tasks)]
+
+
+def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
+            log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
+    """``goalgan canonical``: ``recompute`` each part of ``PARTS`` in turn until ``deadline``
+    (``jobs`` is the queues' common argument: a run is promoted the moment it finishes, so they go
+    one at a time)."""
+    reports: list[sweep.SweepReport] = []
+    for scale, tasks in PARTS:
+        reports += recompute(results, threads, deadline, log, progress, scale, PROFILE, tasks)
+        if reports and (reports[-1].stopped or reports[-1].failed):
+            break
     return reports

@@ -41,12 +41,22 @@ class Verdict(NamedTuple):
     def same_numerics(self) -> bool:
         return numerics.same(self.stored_numerics, self.this_numerics)
 
+    def how_to_recompute(self) -> str:
+        """Where a stored run's own numerics can be had again: a native run only on the CPU kind it
+        recorded, with the pin off; a run of an earlier pin by recomputing it under today's
+        (``goalgan canonical`` for the archive's runs)."""
+        if (self.stored_numerics or {}).get("mode") == "pinned":
+            return "recompute it under today's pin to replace it (goalgan canonical for the archive's runs)"
+        kind = (self.stored_machine or {}).get("cpu_kind") or (self.stored_machine or {}).get("cpu") or "its CPU"
+        return f"its bits come back only with GOALGAN_NUMERICS=native on the CPU kind it recorded ({kind})"
+
     def __str__(self) -> str:
         if self.same_numerics:
             head = f"same numerics ({numerics.describe(self.this_numerics)})"
         else:
             head = (f"other numerics (stored {numerics.describe(self.stored_numerics)}, "
-                    f"recomputed {numerics.describe(self.this_numerics)}: the bits are not expected to match)")
+                    f"recomputed {numerics.describe(self.this_numerics)}: the bits are not expected to match; "
+                    f"{self.how_to_recompute()})")
         if self.resumed_from is not None:
             head += (f"; the stored run went on on another machine or pin from outer iteration {self.resumed_from} "
                      "(config.json's resumed): past it the bits match only where that machine kept the run's pin on a CPU kind "
