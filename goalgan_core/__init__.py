@@ -12,6 +12,14 @@ from goalgan_core.profiles import build_config
 from goalgan_core.tasks import register_task
 
 
+def register_method(name, factory, legend=None, colour=None):
+    """Register a goal generator of your own, ``factory(cfg, task) -> GoalGenerator``; see
+    ``goalgan_core.goals.register_method``."""
+    from goalgan_core.goals import register_method as _register
+
+    return _register(name, factory, legend, colour)
+
+
 def run_experiment(cfg, out_dir=None, task=None, callbacks=(), **kwargs):
     """Run (or resume) one experiment, on ``task`` (a GoalTask object) or the task ``cfg.env``
     names; see ``goalgan_core.experiment.run_experiment``."""
@@ -34,5 +42,5 @@ def load_policy(run_dir, iteration=None):
     return _load(run_dir, iteration)
 
 
-__all__ = ["ExperimentConfig", "build_config", "register_task", "run_experiment", "load_runs", "load_policy",
+__all__ = ["ExperimentConfig", "build_config", "register_task", "register_method", "run_experiment", "load_runs", "load_policy",
            "__version__"]

@@ -31,7 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--env", required=True, metavar="TASK",
                      help=f"task: {', '.join(TASKS)}; or module:factory (a GoalTask factory of yours), "
                           f"gym:ENV_ID (a gymnasium goal env, gym:module:ENV_ID imports module first)")
-    run.add_argument("--method", default="goal-gan", choices=METHODS, help="goal generator")
+    run.add_argument("--method", default="goal-gan", metavar="METHOD",
+                     help=f"goal generator: {', '.join(METHODS)}, or module:factory for your own (docs/methods.md)")
     run.add_argument("--seed", type=int, default=0, help="random seed")
     run.add_argument("--scale", default="quick", choices=SCALES, help="budget: smoke (seconds), quick (minutes), paper")
     run.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
@@ -92,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--list", action="store_true", help="every --set key with its type, default and meaning")
     conf.add_argument("--profiles", action="store_true", help="the profile tables as markdown (docs/profiles.md)")
     conf.add_argument("--env", default="point-maze", metavar="TASK")
-    conf.add_argument("--method", default="goal-gan", choices=METHODS)
+    conf.add_argument("--method", default="goal-gan", metavar="METHOD",
+                      help=f"goal generator: {', '.join(METHODS)}, or module:factory")
     conf.add_argument("--seed", type=int, default=0)
     conf.add_argument("--scale", default="quick", choices=SCALES)
     conf.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)

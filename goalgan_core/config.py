@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, Optional
 
 from goalgan_core.errors import ConfigError
-from goalgan_core.methods import METHOD_SPECS
+from goalgan_core.methods import METHOD_SPECS, UNKNOWN, is_method
 
 METHODS = tuple(spec.name for spec in METHOD_SPECS)
 """Goal generators of the paper and the teachers after it (``goalgan_core.methods``;
@@ -467,8 +467,9 @@ class RunConfig(Section):
 
     SECTION: ClassVar[str] = "run"
 
-    method: str = knob("goal-gan", one_of(*METHODS))
-    """Goal generator, one of METHODS (docs/methods.md)."""
+    method: str = knob("goal-gan", Rule(is_method, UNKNOWN))
+    """Goal generator: one of METHODS, a method registered with ``register_method``, or a plugin
+    ``module:factory`` (docs/methods.md)."""
     seed: int = knob(0, Rule(lambda v: 0 <= v < 2**63, "must be a non-negative integer"))
     """Seed of every random stream of the run."""
     outer_iterations: int = knob(300, at_least(1))

@@ -1,5 +1,6 @@
 """The method registry: one spec per goal generator (name, legend name, colour, group): the
-paper's (group ``paper``) and the curriculum teachers that came after it (group ``beyond``).
+paper's (group ``paper``), the curriculum teachers that came after it (group ``beyond``) and a
+user's own (group ``user``: ``goalgan_core.register_method``, or ``--method module:factory``).
 
 ``config.METHODS`` (what ``--method`` accepts) and the figures' legend names, colours and order
 derive from ``METHOD_SPECS``, whose order is the legends' (Goal GAN first, then its variants,
@@ -48,7 +49,40 @@ BEYOND_METHODS = tuple(spec.name for spec in METHOD_SPECS if spec.group == "beyo
 """The teachers published after Goal GAN."""
 
 
+USER_METHODS: dict[str, MethodSpec] = {}
+"""Methods registered in this process (``goalgan_core.register_method``; group ``user``)."""
+
+PLUGIN_COLOUR = "black"
+
+
+def is_plugin(name: str) -> bool:
+    """``module:factory``: a goal generator imported from a module in every process that builds it."""
+    return isinstance(name, str) and ":" in name and all(name.partition(":")[::2])
+
+
+def is_method(name: str) -> bool:
+    """Whether ``run.method`` may name it: a built-in, a registered method or a ``module:factory``."""
+    return name in METHODS_BY_NAME or name in USER_METHODS or is_plugin(name)
+
+
+UNKNOWN = ("is unknown; choose one of " + ", ".join(METHODS_BY_NAME)
+           + ", a method registered with goalgan_core.register_method in this process, or module:factory")
+
+
+def add_method(spec: MethodSpec) -> None:
+    """Add a user's method (``goals.register_method`` builds the spec and keeps the factory)."""
+    if spec.name in METHODS_BY_NAME or ":" in spec.name or "/" in spec.name or not spec.name:
+        raise ConfigError(f"method name {spec.name!r} is taken or not usable (':' and '/' are reserved); "
+                          "choose another name of letters, digits and '-'")
+    USER_METHODS[spec.name] = spec
+
+
 def method_spec(name: str) -> MethodSpec:
-    if name not in METHODS_BY_NAME:
-        raise ConfigError(f"method {name!r} is unknown; choose one of {', '.join(METHODS_BY_NAME)}")
-    return METHODS_BY_NAME[name]
+    """A method's spec; a ``module:factory`` plugin's legend is its name."""
+    if name in METHODS_BY_NAME:
+        return METHODS_BY_NAME[name]
+    if name in USER_METHODS:
+        return USER_METHODS[name]
+    if is_plugin(name):
+        return MethodSpec(name, name, PLUGIN_COLOUR, "user")
+    raise ConfigError(f"method {name!r} {UNKNOWN}")

@@ -288,7 +288,7 @@ def build_config(
 ) -> ExperimentConfig:
     """Resolve defaults <- profile <- scale <- overrides (strings from ``--set``) into a config.
     The task's spec is looked up once (a ``gym:`` or ``module:factory`` task resolves its id or
-    imports its module there) and passed down."""
+    imports its module there) and passed down; a ``module:factory`` method is imported too."""
     spec = task_spec(env)
     if profile not in PROFILES:
         raise ConfigError(f"profile {profile!r} is unknown; choose one of {', '.join(PROFILES)}")
@@ -316,6 +316,9 @@ def build_config(
         data[section][name] = text  # from_dict coerces it to the field's type
     cfg = ExperimentConfig.from_dict(data)
     check_env(cfg.env, spec)
+    from goalgan_core.goals import method_factory
+
+    method_factory(method)  # a plugin's module imported here, so a bad one is refused before a run starts
     return cfg
 
 

@@ -18,7 +18,8 @@ def _run(capsys, *argv):
 @pytest.mark.parametrize("argv, message", [
     (["run", "--env", "moon", "--out", "x"], "env 'moon' is unknown; choose one of point-maze"),
     (["run", "--env", "nosuchmodule:make", "--out", "x"], "cannot import 'make' from module 'nosuchmodule'"),
-    (["run", "--env", "point-maze", "--method", "magic", "--out", "x"], "invalid choice: 'magic'"),
+    (["run", "--env", "point-maze", "--method", "magic", "--out", "x"], "run.method='magic' is unknown"),
+    (["run", "--env", "point-maze", "--method", "nosuchmodule:make", "--out", "x"], "cannot import 'make'"),
     (["run", "--env", "point-maze", "--seed", "one", "--out", "x"], "invalid int value: 'one'"),
     (["run", "--env", "point-maze", "--set", "trpo.max_kl=5", "--out", "x"], "trpo.max_kl=5.0 must be in (0, 1)"),
     (["run", "--env", "point-maze", "--set", "trpo.bogus=1", "--out", "x"], "unknown key 'bogus'"),

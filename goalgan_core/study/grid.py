@@ -64,15 +64,15 @@ def parse_seeds(text: str) -> list[int]:
 def expand_grid(envs: Sequence[str], methods: Sequence[str], seeds: Sequence[int],
                 dims: Sequence[int] = (2, 3, 4, 5, 6)) -> list[RunSpec]:
     """One RunSpec per (env, [dim,] method, seed); point-nd expands over ``dims``."""
-    from goalgan_core.config import METHODS
+    from goalgan_core.methods import UNKNOWN, is_method
     from goalgan_core.tasks import task_spec
 
     for env in envs:
         if not task_spec(env).in_sweeps:
             raise ConfigError(f"env {env!r} needs a maze file per run; sweeps take the built-in mazes and point-nd")
     for method in methods:
-        if method not in METHODS:
-            raise ConfigError(f"method {method!r} is unknown; choose from {', '.join(METHODS)}")
+        if not is_method(method):
+            raise ConfigError(f"method {method!r} {UNKNOWN}")
     specs = []
     for env in envs:
         for dim in (dims if task_spec(env).takes_dim else [None]):

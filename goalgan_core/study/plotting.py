@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from typing import Sequence  # noqa: E402
 
-from goalgan_core.methods import METHOD_SPECS  # noqa: E402
+from goalgan_core.methods import METHOD_SPECS, METHODS_BY_NAME, USER_METHODS, is_plugin, method_spec  # noqa: E402
 from goalgan_core.study.stats import mean_and_band  # noqa: E402
 
 METHOD_COLOURS = {spec.name: spec.colour for spec in METHOD_SPECS}
@@ -43,8 +43,9 @@ def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, m
         scores, x = _pivot(group, "coverage", x_column)
         keep = ~np.isnan(scores).any(axis=0)
         mean, lo, hi = mean_and_band(scores[:, keep])
-        colour = METHOD_COLOURS.get(method)
-        label = METHOD_LABELS.get(method, method) + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
+        known = method in METHODS_BY_NAME or method in USER_METHODS or is_plugin(method)
+        colour = method_spec(method).colour if known else None  # a registered teacher's own colour and legend
+        label = (method_spec(method).legend if known else method) + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
         ax.plot(x[keep], mean, color=colour, marker=marker, label=label)
         ax.fill_between(x[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
 
