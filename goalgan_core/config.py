@@ -399,7 +399,12 @@ class TeacherConfig(Section):
     """Goals per outer iteration; None = Goal GAN's list length (goals.n_new_goals + goals.n_old_goals),
     so each teacher trains on as many goals as the methods it is compared with."""
     random_ratio: float = knob(0.2, within(0, 1))
-    """ALP-GMM, Covar-GMM: share of goals drawn uniformly over the goal box."""
+    """ALP-GMM, Covar-GMM: share of goals drawn at random (``random_source``)."""
+    random_source: str = knob("box", one_of("box", "achieved"))
+    """ALP-GMM, Covar-GMM, RIAC: where their random share comes from: 'box', uniform over the
+    goal box (the references'); 'achieved', the goals the policy achieved, the pool MEGA draws from
+    (``mega_per_iteration``, ``mega_buffer``): the informed variants (``alp-gmm-informed``,
+    ``riac-informed``), which separate knowing where the agent has been from a better teacher."""
     alp_window: int = knob(1, at_least(1))
     """ALP-GMM: the mixture is fitted on the (goal, ALP) pairs of the last this many outer
     iterations, refitted every iteration (reference: the last 250 episodes, every 250; here one
@@ -410,8 +415,9 @@ class TeacherConfig(Section):
     """Covar-GMM: the mixture is fitted on the (goal, time, return) triples of the last this many
     outer iterations, so that time varies within a fit (within one iteration every goal was
     trained on at once). Uniform goals until then."""
-    covar_components: tuple[int, ...] = knob(tuple(range(5, 21)), SIZES)
-    """Covar-GMM: the mixture sizes tried at each fit (reference 5-20)."""
+    covar_components: tuple[int, ...] = knob(tuple(range(2, 11)), SIZES)
+    """Covar-GMM: the mixture sizes tried at each fit (teachDeepRL's and TeachMyAgent's
+    covar_gmm.py: 2-10)."""
     riac_max_region: int = knob(200, at_least(2))
     """RIAC: a region holding more (goal, return) pairs than this is split; also its ALP window."""
     riac_split_attempts: int = knob(50, at_least(1))
@@ -425,15 +431,23 @@ class TeacherConfig(Section):
     the worst goal of a region drawn by ALP, mutated."""
     riac_mutation: float = knob(0.1, at_least(0))
     """RIAC: std of the mutation, in goal units."""
+    riac_progress: str = knob("iterations", one_of("iterations", "pairs"))
+    """RIAC: how a node's ALP splits its window into older and newer pairs: 'iterations', at the
+    boundary between two outer iterations nearest the halves (0 while it holds one iteration);
+    'pairs', at the halves (the reference's, which sees one episode at a time: here a node that
+    receives a whole iteration's pairs at once would compare pairs of one policy)."""
+    riac_empty_mutation: str = knob("region", one_of("region", "box"))
+    """RIAC: the mutation mode's goal for a node with no pair yet: uniform in the node ('region'),
+    or uniform over the whole box ('box', the rule of the runs before this key)."""
     mega_bandwidth: float = knob(0.1, above(0))
     """MEGA: Gaussian kernel bandwidth, on achieved goals standardised per axis."""
     mega_fit_samples: int = knob(10000, at_least(2))
     """MEGA: achieved goals (drawn from the buffer) the density is fitted on at each iteration."""
     mega_candidates: int = knob(10, at_least(1))
-    """MEGA: achieved goals drawn per goal; the one of lowest density is chosen. mrl draws 500 for
-    the one goal of an episode; for a list of 300 goals that many would send the whole list to the
-    few least dense points (and cost 150 000 density evaluations an iteration), so 10: each goal
-    comes from about the least dense tenth of the buffer."""
+    """MEGA: achieved goals drawn per goal; the one of lowest density is chosen. mrl draws 100 for
+    the one goal of an episode in its MEGA launcher (train_mega.py's ``--num_sampled_ags``; its
+    curiosity module's own default is 500); for a list of 300 goals 10 keeps each goal from about
+    the least dense tenth of the buffer (docs/methods.md: 10 against 100 is measured)."""
     mega_buffer: int = knob(100000, at_least(1))
     """MEGA: achieved goals kept (first in, first out)."""
     mega_per_iteration: int = knob(1000, at_least(1))

@@ -25,7 +25,10 @@ class MethodSpec:
     """Its colour in the figures: the paper's where it has one (matplotlib tab10)."""
     group: str = "paper"
     """'paper': a method of the paper's figures; 'beyond': a teacher published after it (the
-    beyond-the-paper comparison, docs/methods.md)."""
+    beyond-the-paper comparison, docs/methods.md); 'user': a user's own."""
+    variant_of: str | None = None
+    """A variant of another method of its group (the informed teachers: a control, not a teacher
+    of its own)."""
 
 
 METHOD_SPECS = (
@@ -41,12 +44,16 @@ METHOD_SPECS = (
     MethodSpec("covar-gmm", "Covar-GMM", "goldenrod", "beyond"),
     MethodSpec("riac", "RIAC", "navy", "beyond"),
     MethodSpec("mega", "MEGA (density)", "teal", "beyond"),
+    MethodSpec("alp-gmm-informed", "ALP-GMM (random share achieved)", "sandybrown", "beyond", "alp-gmm"),
+    MethodSpec("riac-informed", "RIAC (random share achieved)", "cornflowerblue", "beyond", "riac"),
     MethodSpec("oracle", "Rejection Sampling (oracle)", "tab:grey"),
     MethodSpec("oracle-feasible", "Oracle (uniform feasible)", "tab:grey"),
 )
 METHODS_BY_NAME = {spec.name: spec for spec in METHOD_SPECS}
-BEYOND_METHODS = tuple(spec.name for spec in METHOD_SPECS if spec.group == "beyond")
+BEYOND_METHODS = tuple(spec.name for spec in METHOD_SPECS if spec.group == "beyond" and spec.variant_of is None)
 """The teachers published after Goal GAN."""
+BEYOND_VARIANTS = tuple(spec.name for spec in METHOD_SPECS if spec.group == "beyond" and spec.variant_of)
+"""The informed variants of those teachers: their random share drawn from the achieved goals."""
 
 
 USER_METHODS: dict[str, MethodSpec] = {}

@@ -125,6 +125,8 @@ def profile_values(profile: str, spec: TaskSpec) -> dict[str, Any]:
 METHOD_SWITCHES: dict[str, dict[str, Any]] = {
     "uniform-l2": {"env.dist_reward_weight": 1.0},
     "goal-gan-true-label": {"goals.label_source": "rollouts"},
+    "alp-gmm-informed": {"teacher.random_source": "achieved"},
+    "riac-informed": {"teacher.random_source": "achieved"},
 }
 """What defines a method beyond its generator, in every profile and task."""
 

@@ -112,11 +112,13 @@ LATER_TEACHERS = {"alp-gmm", "covar-gmm", "riac", "mega"}  # beyond the paper (P
 def test_the_method_registry_holds_the_papers_methods_and_the_later_teachers_and_each_builds_a_generator():
     from goalgan_core.config import METHODS
     from goalgan_core.goals import GENERATORS
-    from goalgan_core.methods import BEYOND_METHODS
+    from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, METHODS_BY_NAME
     from goalgan_core.study.plotting import METHOD_ORDER
 
-    assert set(METHODS) - set(BEYOND_METHODS) == PAPER_METHODS and set(BEYOND_METHODS) == LATER_TEACHERS
-    assert set(GENERATORS) == PAPER_METHODS | LATER_TEACHERS  # the factories, kept apart from the specs
+    assert set(METHODS) - set(BEYOND_METHODS) - set(BEYOND_VARIANTS) == PAPER_METHODS
+    assert set(BEYOND_METHODS) == LATER_TEACHERS
+    assert {METHODS_BY_NAME[v].variant_of for v in BEYOND_VARIANTS} <= LATER_TEACHERS  # controls of teachers
+    assert set(GENERATORS) == set(METHODS)  # the factories, kept apart from the specs
     assert METHOD_ORDER[0] == "goal-gan" and METHOD_ORDER[-1].startswith("oracle")  # the paper's legend order
 
 

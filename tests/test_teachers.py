@@ -10,8 +10,8 @@ from goalgan_core.goals import AlpGmmGoals, CovarGmmGoals, MegaGoals, RiacGoals
 from goalgan_core.goals.base import GoalOutcomes
 from goalgan_core.goals.gmm_teachers import absolute_learning_progress, proportional_choice
 from goalgan_core.goals.mega import least_dense
-from goalgan_core.goals.riac import region_alp
-from goalgan_core.methods import BEYOND_METHODS
+from goalgan_core.goals.riac import region_alp, region_alp_across_iterations
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
 
 LOW, HIGH = np.array([0.0, 0.0]), np.array([10.0, 10.0])
 
@@ -48,6 +48,60 @@ def test_region_alp_compares_the_older_and_newer_half_of_the_window():
     assert region_alp(np.array([0.0, 0.0, 1.0, 1.0]), 4) == 1.0
     assert region_alp(np.array([1.0, 0.0, 0.0, 1.0, 1.0]), 4) == 1.0  # only the last 4 count
     assert region_alp(np.array([0.0, 1.0]), 4) == 0.0  # 2 or fewer pairs: no progress yet
+
+
+def test_riacs_progress_is_measured_across_outer_iterations_never_within_one():
+    one_iteration = np.array([0.0, 0.0, 1.0, 1.0])  # halves differ by 1, but one policy made them all
+    assert region_alp(one_iteration, 4) == 1.0
+    assert region_alp_across_iterations(one_iteration, np.zeros(4, int), 4) == 0.0
+    # two iterations of 1 and 3 pairs: the cut goes to their boundary, not the halves
+    returns, iterations = np.array([0.2, 0.6, 0.6, 0.9]), np.array([3, 4, 4, 4])
+    assert region_alp_across_iterations(returns, iterations, 4) == pytest.approx(0.7 - 0.2)
+    # of two boundaries the one nearer the halves' (after 2 of 4)
+    assert region_alp_across_iterations(np.array([0.0, 0.0, 1.0, 1.0]), np.array([1, 2, 3, 3]), 4) == 1.0
+
+
+def test_riacs_first_split_waits_for_a_second_iteration_when_one_iteration_fills_the_root():
+    """300 pairs of one outer iteration fill the root (200): by the reference's halves its ALP is
+    that iteration's noise; across iterations it is 0 until a second iteration arrives."""
+    rng = np.random.default_rng(0)
+    for progress, alp_after_one in (("pairs", lambda a: a > 0), ("iterations", lambda a: a == 0)):
+        teacher = RiacGoals(LOW, HIGH, 300, TeacherConfig(riac_progress=progress))
+        goals = teacher.sample(rng)
+        teacher.update(outcomes(goals, rng.binomial(4, 0.5, size=300) / 4), np.zeros((0, 2)), rng)
+        assert alp_after_one(teacher.nodes[0].alp)
+
+
+def test_riacs_mutation_of_an_empty_region_stays_in_the_region():
+    rng = np.random.default_rng(0)
+    teacher = RiacGoals(LOW, HIGH, 2000, TeacherConfig(riac_p_modes=(0.0, 0.0, 1.0)))
+    teacher.nodes[0].children = [1, 2]
+    teacher.nodes += [RiacGoals(LOW, np.array([1.0, 10.0]), 1, TeacherConfig()).nodes[0],
+                      RiacGoals(np.array([1.0, 0.0]), HIGH, 1, TeacherConfig()).nodes[0]]
+    for node, alp in zip(teacher.nodes, (0.0, 1.0, 0.0)):  # all mutations drawn in the empty left strip
+        node.alp = alp
+    assert (teacher.sample(rng)[:, 0] <= 1.0).all()
+    teacher.cfg = TeacherConfig(riac_p_modes=(0.0, 0.0, 1.0), riac_empty_mutation="box")
+    assert (teacher.sample(rng)[:, 0] > 1.0).mean() > 0.8  # the rule of the runs before: the whole box
+
+
+@pytest.mark.parametrize("cls", [AlpGmmGoals, RiacGoals])
+def test_the_informed_variants_draw_their_random_share_from_the_achieved_goals(cls):
+    rng = np.random.default_rng(0)
+    uniform_mode = {"riac_p_modes": (0.0, 1.0, 0.0)} if cls is RiacGoals else {"random_ratio": 1.0}
+    teacher = cls(LOW, HIGH, 500, TeacherConfig(random_source="achieved", **uniform_mode))
+    achieved = rng.uniform(0, 1, size=(300, 2))  # where the agent has been: one corner
+    teacher.initialize(achieved, rng)
+    goals = drive(teacher, 3, rng) if cls is AlpGmmGoals else teacher.sample(rng)
+    assert np.isin(goals[:, 0], achieved[:, 0]).all()
+    box = cls(LOW, HIGH, 500, TeacherConfig(**uniform_mode))
+    box.initialize(achieved, rng)
+    assert (box.sample(rng)[:, 0] > 1).mean() > 0.8  # the references' random share: the whole box
+
+
+def test_covar_gmm_tries_the_references_mixture_sizes():
+    """teachDeepRL's and TeachMyAgent's covar_gmm.py: potential_ks = arange(2, 11)."""
+    assert TeacherConfig().covar_components == tuple(range(2, 11))
 
 
 def test_proportional_choice_follows_the_weights_and_is_uniform_when_they_are_zero():
@@ -104,7 +158,7 @@ def test_the_teachers_wait_for_a_window_before_leaving_uniform_sampling():
 
 # ---------------------------------------------------------------- through the CLI
 @pytest.mark.slow
-@pytest.mark.parametrize("method", BEYOND_METHODS)
+@pytest.mark.parametrize("method", BEYOND_METHODS + BEYOND_VARIANTS)
 def test_each_teacher_runs_through_the_cli(method, capsys, tmp_path):
     out = tmp_path / method
     assert main(["run", "--env", "point-maze", "--method", method, "--scale", "smoke", "--set",
@@ -118,8 +172,9 @@ def test_the_teacher_grid_is_seed_major_and_compares_every_teacher_with_goal_gan
 
     rows = teacher_grid.status(tmp_path)
     tasks = ["point-maze", "multi-path-maze"] + [f"point-nd-{d}" for d in range(2, 7)]
-    methods = [*BEYOND_METHODS, "goal-gan", "uniform"]
-    assert [r["run"] for r in rows] == [f"quick/code/{t}/{m}/seed_{s}" for s in range(5) for t in tasks for m in methods]
+    variants = {t: BEYOND_VARIANTS if t.startswith("point-nd") else () for t in tasks}  # the prior's control: N-dim
+    assert [r["run"] for r in rows] == [f"quick/code/{t}/{m}/seed_{s}" for s in range(5) for t in tasks
+                                        for m in (*BEYOND_METHODS, *variants[t], "goal-gan", "uniform")]
     totals = {r["run"].split("/")[2]: r["total"] for r in rows}
     # the archive's budgets of these tasks: the U-maze's quick 60, the paper's 100 elsewhere
     assert totals == {"point-maze": 60, "multi-path-maze": 100, **{f"point-nd-{d}": 100 for d in range(2, 7)}}

@@ -60,6 +60,8 @@ GENERATORS: dict[str, Callable[[ExperimentConfig, GoalTask], GoalGenerator]] = {
     "covar-gmm": _teacher(CovarGmmGoals),
     "riac": _teacher(RiacGoals),
     "mega": _teacher(MegaGoals),
+    "alp-gmm-informed": _teacher(AlpGmmGoals),  # teacher.random_source = "achieved" (profiles.METHOD_SWITCHES)
+    "riac-informed": _teacher(RiacGoals),
 }
 """What each method of ``goalgan_core.methods`` builds: ``build(cfg, task) -> GoalGenerator``."""
 

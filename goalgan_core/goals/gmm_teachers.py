@@ -2,7 +2,9 @@
 
 Both fit Gaussian mixtures (scikit-learn) to what the policy did with recent goals and draw new
 goals from the mixture's components in proportion to each component's learning progress, 20% of
-them uniformly over the goal box:
+them uniformly over the goal box (the informed variant ``alp-gmm-informed``: from the goals the
+policy achieved, so that its random share starts where the agent has been, as MEGA's and Goal
+GAN's goals do):
 
 * ALP-GMM fits [goal, ALP], where a goal's absolute learning progress is |R̄^g - R̄ of its nearest
   earlier goal|; a component's progress is its mean ALP.
@@ -11,7 +13,9 @@ them uniformly over the goal box:
 
 The reference (flowersteam/teachDeepRL, ``alp_gmm.py`` and ``covar_gmm.py``) sees one episode at a
 time and refits every 250 episodes. The outer loop here trains on a list of goals at once, so a
-goal's return is its success rate R̄^g over its training episodes, a fit happens once per outer
+goal's return is its success rate R̄^g, the loop's label signal (``goals.label_source``: over its
+training episodes, 'trpo', the mazes' code profile; over new rollouts of the updated policy,
+'rollouts', ``goals.label_rollouts`` of them, the N-dim code profile), a fit happens once per outer
 iteration on the last ``alp_window`` / ``covar_window`` goals, and a goal's nearest earlier goal is
 one of an earlier outer iteration (within one iteration every goal was trained with the same
 policy, so their differences are noise, not progress). docs/methods.md lists the values taken.
@@ -26,6 +30,7 @@ import numpy as np
 
 from goalgan_core.config import TeacherConfig
 from goalgan_core.goals.base import GoalGenerator, GoalOutcomes
+from goalgan_core.goals.mega import AchievedGoals
 
 
 def proportional_choice(weights: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
@@ -107,6 +112,19 @@ class _MixtureTeacher(GoalGenerator):
         self.mixture: Optional[dict[str, np.ndarray]] = None
         self.rows = np.zeros((0, 1 + self.n_features()))
         self.iteration = 0
+        self.pool = AchievedGoals(cfg, len(self.low)) if cfg.random_source == "achieved" else None
+
+    def random_goals(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """The random share: uniform over the goal box, or (the informed variants,
+        ``teacher.random_source = "achieved"``) goals the policy achieved, the pool MEGA draws from."""
+        if self.pool is not None and len(self.pool):
+            return self.pool.draw(n, rng)
+        return rng.uniform(self.low, self.high, size=(n, len(self.low)))
+
+    def initialize(self, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
+        if self.pool is not None:
+            self.pool.remember(visited, rng)
+        return {}
 
     def n_features(self) -> int:
         raise NotImplementedError
@@ -122,17 +140,20 @@ class _MixtureTeacher(GoalGenerator):
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         d = len(self.low)
         if self.mixture is None:
-            return rng.uniform(self.low, self.high, size=(self.n_goals, d))
+            return self.random_goals(self.n_goals, rng)
         uniform = rng.random(self.n_goals) < self.cfg.random_ratio
         goals = np.empty((self.n_goals, d))
-        goals[uniform] = rng.uniform(self.low, self.high, size=(int(uniform.sum()), d))
+        goals[uniform] = self.random_goals(int(uniform.sum()), rng)
         components = proportional_choice(self.progress(), int((~uniform).sum()), rng)
         goals[~uniform] = np.clip(sample_mixture_goals(self.mixture, components, d, rng), self.low, self.high)
         return goals
 
-    def _add_and_fit(self, features: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
+    def _add_and_fit(self, features: np.ndarray, rng: np.random.Generator,
+                     visited: Optional[np.ndarray] = None) -> dict[str, float]:
         """Append this iteration's rows, forget those older than the window, and refit once a
-        whole window is known (before that the goals stay uniform: the reference's bootstrap)."""
+        whole window is known (before that the goals stay random: the reference's bootstrap)."""
+        if self.pool is not None and visited is not None:
+            self.pool.remember(visited, rng)
         stored = np.column_stack([np.full(len(features), float(self.iteration)), features])
         self.rows = np.concatenate([self.rows, stored])
         self.rows = self.rows[self.rows[:, 0] > self.iteration - self.window]
@@ -144,12 +165,15 @@ class _MixtureTeacher(GoalGenerator):
                 "goals/max_progress": float(self.progress().max())}
 
     def state_dict(self) -> dict:
-        return {"mixture": self.mixture, "rows": self.rows, "iteration": self.iteration}
+        pool = None if self.pool is None else self.pool.state_dict()
+        return {"mixture": self.mixture, "rows": self.rows, "iteration": self.iteration, "pool": pool}
 
     def load_state_dict(self, state: dict) -> None:
         self.mixture = state["mixture"]
         self.rows = np.asarray(state["rows"])
         self.iteration = int(state["iteration"])
+        if self.pool is not None and state.get("pool") is not None:
+            self.pool.load_state_dict(state["pool"])
 
 
 class AlpGmmGoals(_MixtureTeacher):
@@ -171,7 +195,7 @@ class AlpGmmGoals(_MixtureTeacher):
         alp = absolute_learning_progress(goals, returns, self.past_goals, self.past_returns)
         self.past_goals = np.concatenate([self.past_goals, goals])
         self.past_returns = np.concatenate([self.past_returns, returns])
-        logs = self._add_and_fit(np.column_stack([goals, alp]), rng)
+        logs = self._add_and_fit(np.column_stack([goals, alp]), rng, visited)
         logs["goals/mean_alp"] = float(alp.mean()) if len(alp) else float("nan")
         return logs
 
@@ -206,4 +230,4 @@ class CovarGmmGoals(_MixtureTeacher):
 
     def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
         goals, returns = _known(outcomes)
-        return self._add_and_fit(np.column_stack([goals, returns]), rng)
+        return self._add_and_fit(np.column_stack([goals, returns]), rng, visited)

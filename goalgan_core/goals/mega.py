@@ -36,20 +36,48 @@ def least_dense(candidates: np.ndarray, fitted_on: np.ndarray, bandwidth: float)
     return candidates[np.arange(n), np.argmin(log_density, axis=1)]
 
 
-class MegaGoals(GoalGenerator):
-    def __init__(self, low: np.ndarray, high: np.ndarray, n_goals: int, cfg: TeacherConfig) -> None:
-        self.low, self.high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
-        self.n_goals, self.cfg = n_goals, cfg
-        self.achieved = np.zeros((0, len(self.low)))
+class AchievedGoals:
+    """The achieved-goal pool: ``mega_per_iteration`` states drawn each outer iteration from those
+    the policy visited (the initial policy's first), first in, first out up to ``mega_buffer``.
+    MEGA draws its candidates from it, and the informed teachers (``teacher.random_source =
+    "achieved"``) their random share."""
 
-    def _remember(self, visited: np.ndarray, rng: np.random.Generator) -> None:
-        visited = np.asarray(visited, dtype=np.float64).reshape(-1, len(self.low))
+    def __init__(self, cfg: TeacherConfig, dim: int) -> None:
+        self.cfg = cfg
+        self.achieved = np.zeros((0, dim))
+
+    def __len__(self) -> int:
+        return len(self.achieved)
+
+    def remember(self, visited: np.ndarray, rng: np.random.Generator) -> None:
+        visited = np.asarray(visited, dtype=np.float64).reshape(-1, self.achieved.shape[1])
         if len(visited) > self.cfg.mega_per_iteration:
             visited = visited[np.sort(rng.choice(len(visited), self.cfg.mega_per_iteration, replace=False))]
         self.achieved = np.concatenate([self.achieved, visited])[-self.cfg.mega_buffer:]
 
+    def draw(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` achieved goals, uniformly with replacement."""
+        return self.achieved[rng.integers(len(self.achieved), size=n)]
+
+    def state_dict(self) -> dict:
+        return {"achieved": self.achieved}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.achieved = np.asarray(state["achieved"])
+
+
+class MegaGoals(GoalGenerator):
+    def __init__(self, low: np.ndarray, high: np.ndarray, n_goals: int, cfg: TeacherConfig) -> None:
+        self.low, self.high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+        self.n_goals, self.cfg = n_goals, cfg
+        self.pool = AchievedGoals(cfg, len(self.low))
+
+    @property
+    def achieved(self) -> np.ndarray:
+        return self.pool.achieved
+
     def initialize(self, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
-        self._remember(visited, rng)
+        self.pool.remember(visited, rng)
         return {}
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
@@ -63,11 +91,11 @@ class MegaGoals(GoalGenerator):
         return least_dense(candidates, fit, cfg.mega_bandwidth)
 
     def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
-        self._remember(visited, rng)
+        self.pool.remember(visited, rng)
         return {"goals/achieved_buffer": float(len(self.achieved))}
 
     def state_dict(self) -> dict:
-        return {"achieved": self.achieved}
+        return self.pool.state_dict()
 
     def load_state_dict(self, state: dict) -> None:
-        self.achieved = np.asarray(state["achieved"])
+        self.pool.load_state_dict(state)

@@ -3,7 +3,10 @@ later teacher (``methods.BEYOND_METHODS``) and the two methods each is compared 
 uniform sampling, on the point-mass tasks of the paper, 5 seeds, at the scale and profile of the
 archive's runs of those tasks (``quick``, ``code``: the U-maze's 60 outer iterations, the paper's
 budget on the multi-path maze and the N-dim point mass), so that every teacher compares one to
-one with the committed runs of the paper's methods.
+one with the committed runs of the paper's methods. On the N-dim tasks the informed variants
+(``methods.BEYOND_VARIANTS``: ALP-GMM's and RIAC's random share drawn from the achieved goals) run
+beside them: there the box is mostly infeasible, and they tell a teacher's own merit from its
+knowing where the agent has been.
 
 The order is seed-major: every task and method of seed 0 first, then seed 1, and so on, so that a
 grid stopped part way still holds whole seeds to compare. Finished runs are skipped, an
@@ -15,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from goalgan_core.methods import BEYOND_METHODS
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, Step, standing
 from goalgan_core.study.results_tree import run_path
@@ -41,7 +44,7 @@ def specs(scale: str = SCALE, seeds: Optional[Sequence[int]] = None) -> list[Run
     tasks = SMOKE_TASKS if scale == "smoke" else TASKS
     seeds = tuple(seeds) if seeds is not None else ((0,) if scale == "smoke" else SEEDS)
     return [RunSpec(task, method, seed, dim) for seed in seeds for task, dim in tasks
-            for method in (*BEYOND_METHODS, *BASELINES)]
+            for method in (*BEYOND_METHODS, *(BEYOND_VARIANTS if task == "point-nd" else ()), *BASELINES)]
 
 
 def status(results: str | Path) -> list[dict]:
