@@ -74,9 +74,50 @@ def test_summary_aggregates_each_method_over_its_own_runs():
     """A teacher with one seed so far is listed with its point estimate and does not cut Goal
     GAN's five seeds to one (whose IQM over coverage 0.0-0.4, five runs each, is 0.2 by symmetry)."""
     tasks = [f"point-nd-{d}" for d in range(2, 7)]
-    runs = [_run(t, "goal-gan", s, [0, 10], [0.0, s / 10]) for t in tasks for s in range(5)]
-    runs += [_run(t, "alp-gmm", 0, [0, 10], [0.0, 0.5]) for t in tasks]
+    steps = list(range(0, 110, 10))  # 11 outer iterations: the final score is the mean of the last 10
+    runs = [_run(t, "goal-gan", s, steps, [0.0] + [s / 10] * 10) for t in tasks for s in range(5)]
+    runs += [_run(t, "alp-gmm", 0, steps, [0.0] + [0.5] * 10) for t in tasks]
     text = aggregate.aggregate_markdown(pd.concat(runs, ignore_index=True))
     section = text.split("## N-dim point mass, N = 2-6")[1].split("##")[0]
     assert "| goal-gan | 5 | 0.200 [" in section
     assert "| alp-gmm | 1 | 0.500 | 0.500 | 0.500 | 0.500 |" in section
+
+
+def test_probability_of_improvement_counts_as_rliables_bit_for_bit():
+    from rliable import metrics
+
+    from goalgan_core.study.aggregate import probability_of_improvement
+
+    x, y = np.array([[0.2, 0.5], [0.8, 0.5]]), np.array([[0.5, 0.5], [0.1, 0.5], [0.9, 0.5]])
+    # task 0 by hand: 0.2 beats 0.1; 0.8 beats 0.5 and 0.1: 3 of 6; task 1: all tied, 1/2
+    assert probability_of_improvement(x, y) == (3 / 6 + 0.5) / 2
+    rng = np.random.default_rng(1)
+    for runs_x, runs_y in ((5, 5), (3, 4), (1, 2)):
+        a, b = (np.round(rng.uniform(0, 1, size=(n, 7)), 1) for n in (runs_x, runs_y))
+        if runs_x == runs_y:
+            b[:, 2] = a[:, 2]  # a task with equal columns: rliable's 0.5
+        assert probability_of_improvement(a, b) == metrics.probability_of_improvement(a, b)
+
+
+def test_a_runs_final_score_is_the_mean_of_its_last_ten_evaluations():
+    coverage = [0.0] * 5 + [0.2, 0.4] * 5  # 15 iterations; the last 10 alternate 0.2 and 0.4
+    finals = aggregate.final_scores(_run("t", "m", 0, list(range(15)), coverage))
+    assert aggregate.FINAL_WINDOW == 10 and finals["coverage"].tolist() == pytest.approx([0.3])
+    unfinished = _run("t", "m", 1, [0, 1], [0.5, 0.6], finished=False)
+    assert aggregate.final_scores(unfinished).empty
+
+
+def test_a_verdict_says_no_reliable_difference_where_the_interval_holds_one_half():
+    row = pd.Series({"X": "a", "Y": "b", "P(X > Y)": 0.6, "lo": 0.45, "hi": 0.74})
+    assert aggregate.verdict(row, 5) == "no reliable difference"
+    assert aggregate.verdict(row.replace(0.45, 0.52), 5) == "a > b"
+    assert aggregate.verdict(pd.Series({"X": "a", "Y": "b", "P(X > Y)": 0.2, "lo": 0.1, "hi": 0.3}), 5) == "b > a"
+    assert aggregate.verdict(row, 3).startswith("point estimate")
+
+
+def test_the_comparison_judges_goal_gan_uniform_and_each_variant_against_its_teacher():
+    pairs = aggregate.comparison_pairs(["goal-gan", "alp-gmm", "alp-gmm-informed", "uniform"])
+    assert ("goal-gan", "alp-gmm") in pairs and ("alp-gmm", "uniform") in pairs
+    assert ("alp-gmm-informed", "alp-gmm") in pairs and ("goal-gan", "alp-gmm-informed") in pairs
+    assert set(aggregate.TASK_GROUPS["point-mass tasks (U-maze, multi-path maze, N-dim N = 2-6)"]) == \
+        set(aggregate.MAZES) | set(aggregate.N_DIM)

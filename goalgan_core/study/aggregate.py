@@ -21,7 +21,8 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from goalgan_core.study.stats import global_seed
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, global_seed
 
 REPS = 2000
 """Bootstrap resamples (rliable's default is 50 000; 2000 keeps a notebook's cell in seconds and
@@ -33,11 +34,20 @@ SEED = 0
 AGGREGATES = ("IQM", "mean", "median", "optimality gap")
 
 
-def final_scores(metrics: pd.DataFrame) -> pd.DataFrame:
-    """One row per finished run: task, method, seed and its coverage at its last outer iteration."""
+FINAL_WINDOW = 10
+"""A run's final score: the mean coverage of its last this many evaluations (outer iterations).
+One evaluation of the N-dim tasks is 50 fresh goals x 1 rollout (a standard error near 0.07); the
+paper's figures are per iteration, an aggregate of final scores is not."""
+
+
+def final_scores(metrics: pd.DataFrame, window: int = FINAL_WINDOW) -> pd.DataFrame:
+    """One row per finished run: task, method, seed and its final score, the mean coverage of its
+    last ``window`` outer iterations (``FINAL_WINDOW``)."""
     done = metrics[metrics["finished"]] if "finished" in metrics else metrics
-    last = done.sort_values("outer_iteration").groupby(["task", "method", "seed"], as_index=False).last()
-    return last[["task", "method", "seed", "coverage"]].reset_index(drop=True)
+    ordered = done.sort_values("outer_iteration")
+    last = ordered.groupby(["task", "method", "seed"], as_index=False).tail(window)
+    scores = last.groupby(["task", "method", "seed"], as_index=False)["coverage"].mean()
+    return scores[["task", "method", "seed", "coverage"]].reset_index(drop=True)
 
 
 def finished_on(finals: pd.DataFrame, method: str, tasks: Sequence[str]) -> bool:
@@ -86,13 +96,27 @@ def aggregate_table(matrices: dict[str, np.ndarray]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement`` (P(X_m > Y_m), ties half, averaged over the
+    tasks m), the same bits, counted at once for every pair of runs instead of through one
+    ``scipy.stats.mannwhitneyu`` call per task: the bootstrap calls it 2000 times per pair, which
+    made rliable's take two minutes of the teachers' notebook (``benchmarks/aggregate.py`` times
+    both and checks they agree). U = #(x > y) + #(x = y) / 2 is a multiple of 1/2 below 2^52, exact
+    either way; a task whose two columns are equal gets 0.5, as rliable gives it."""
+    x, y = np.asarray(scores_x, dtype=np.float64), np.asarray(scores_y, dtype=np.float64)
+    greater = (x[:, None, :] > y[None, :, :]).sum(axis=(0, 1))
+    ties = (x[:, None, :] == y[None, :, :]).sum(axis=(0, 1))
+    per_task = (greater + 0.5 * ties) / (x.shape[0] * y.shape[0])
+    if x.shape[0] == y.shape[0]:
+        per_task = np.where((x == y).all(axis=0), 0.5, per_task)
+    return float(np.mean(list(per_task)))
+
+
 def improvement_table(matrices: dict[str, np.ndarray], pairs: Sequence[tuple[str, str]]) -> pd.DataFrame:
     """P(X > Y) for each pair (X, Y): the probability that a run of X on a task has higher final
     coverage than one of Y (ties count half), averaged over the tasks, with its interval."""
-    from rliable import metrics
-
     data = {f"{x},{y}": (matrices[x], matrices[y]) for x, y in pairs}
-    points, intervals = _intervals(data, metrics.probability_of_improvement)
+    points, intervals = _intervals(data, probability_of_improvement)
     return pd.DataFrame([{"X": x, "Y": y, "P(X > Y)": float(np.squeeze(points[f"{x},{y}"])),
                           "lo": float(intervals[f"{x},{y}"][0].squeeze()), "hi": float(intervals[f"{x},{y}"][1].squeeze())}
                          for x, y in pairs])
@@ -146,13 +170,64 @@ def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence
     return _intervals(curves, lambda s: trim_mean(s.reshape(-1, s.shape[-1]), 0.25, axis=0))
 
 
+TEACHER_COMPARISON = ("goal-gan", *BEYOND_METHODS, *BEYOND_VARIANTS, "uniform")
+"""The methods of the teachers' comparison (its P(X > Y) pairs: ``comparison_pairs``)."""
+MAZES = ("point-maze", "multi-path-maze")
+N_DIM = tuple(f"point-nd-{d}" for d in range(2, 7))
 TASK_GROUPS: dict[str, tuple[str, ...]] = {
-    "N-dim point mass, N = 2-6": tuple(f"point-nd-{d}" for d in range(2, 7)),
-    "point-mass tasks (U-maze, multi-path maze, N-dim N = 2-6)": ("point-maze", "multi-path-maze",
-                                                                  *(f"point-nd-{d}" for d in range(2, 7))),
+    "point-mass tasks (U-maze, multi-path maze, N-dim N = 2-6)": (*MAZES, *N_DIM),
+    "mazes (U-maze, multi-path maze)": MAZES,
+    "N-dim point mass, N = 2-6": N_DIM,
 }
-"""The groups of tasks SUMMARY.md aggregates across: every method with a finished run on every task
-of a group is aggregated over it."""
+"""The groups of tasks the teachers' comparison aggregates across: all its tasks and each family
+(on the N-dim tasks the uniform share of a teacher mostly lands where nothing can be reached, on
+the mazes it does not). Every method with a finished run on every task of a group is aggregated
+over it."""
+
+
+def verdict(row: pd.Series, n: int) -> str:
+    """What a P(X > Y) row supports: from ``stats.MIN_SEEDS_FOR_CI`` runs per task, 'X > Y' or
+    'Y > X' where its interval excludes 0.5 and 'no reliable difference' where it contains it;
+    below that, the point estimate only."""
+    if n < MIN_SEEDS_FOR_CI:
+        return f"point estimate ({n} run(s) per task)"
+    if row["lo"] > 0.5:
+        return f"{row['X']} > {row['Y']}"
+    if row["hi"] < 0.5:
+        return f"{row['Y']} > {row['X']}"
+    return "no reliable difference"
+
+
+def comparison_pairs(methods: Sequence[str]) -> list[tuple[str, str]]:
+    """The pairs the comparison judges: Goal GAN against each later teacher and variant, each of
+    them against uniform sampling, and each informed variant against its teacher."""
+    from goalgan_core.methods import METHODS_BY_NAME
+
+    later = [m for m in methods if m not in ("goal-gan", "uniform")]
+    pairs = [("goal-gan", m) for m in later if "goal-gan" in methods]
+    pairs += [(m, "uniform") for m in later if "uniform" in methods]
+    pairs += [(m, METHODS_BY_NAME[m].variant_of) for m in later
+              if m in METHODS_BY_NAME and METHODS_BY_NAME[m].variant_of in methods]
+    return pairs
+
+
+def family_tables(finals: pd.DataFrame, methods: Sequence[str]) -> dict[str, dict]:
+    """Per task group of ``TASK_GROUPS``: the methods finished on all of its tasks, n (the fewest
+    runs of any of them on any task), the aggregate table and the P(X > Y) table with each row's
+    ``verdict``."""
+    out = {}
+    for group, tasks in TASK_GROUPS.items():
+        present = [m for m in methods if finished_on(finals, m, tasks)]
+        if len(present) < 2:
+            continue
+        matrices, _, n = score_matrices(finals, present, tasks)
+        if n == 0:
+            continue
+        improvement = improvement_table(matrices, comparison_pairs(present))
+        improvement["verdict"] = [verdict(row, n) for _, row in improvement.iterrows()]
+        out[group] = {"tasks": list(tasks), "methods": present, "runs_per_task": n,
+                      "aggregates": aggregate_table(matrices), "improvement": improvement}
+    return out
 
 
 def aggregate_markdown(metrics: pd.DataFrame) -> str:
@@ -162,7 +237,6 @@ def aggregate_markdown(metrics: pd.DataFrame) -> str:
     seed so far does not cut another's five to one; intervals from ``stats.MIN_SEEDS_FOR_CI`` runs
     per task on."""
     from goalgan_core.study.plotting import METHOD_ORDER
-    from goalgan_core.study.stats import MIN_SEEDS_FOR_CI
 
     finals = final_scores(metrics)
     lines = ["# Aggregates across tasks (rliable)", "",
@@ -188,4 +262,20 @@ def aggregate_markdown(metrics: pd.DataFrame) -> str:
                      else f"{row[a]:.3f}" for a in AGGREGATES]
             lines.append(f"| {row['method']} | {n} | " + " | ".join(cells) + " |")
         lines.append("")
+        lines += _improvement_lines(finals, [m for m in methods if m in TEACHER_COMPARISON], tasks)
     return "\n".join(lines)
+
+
+def _improvement_lines(finals: pd.DataFrame, methods: Sequence[str], tasks: Sequence[str]) -> list[str]:
+    """The P(X > Y) rows of the teachers' comparison over a group's tasks, each with its verdict."""
+    pairs = comparison_pairs(methods)
+    matrices, _, n = score_matrices(finals, methods, tasks)
+    if not pairs or n == 0:
+        return []
+    table = improvement_table(matrices, pairs)
+    lines = [f"P(X > Y) over these tasks, {n} run(s) per task each; \"no reliable difference\" where the 95% "
+             "interval contains 0.5:", "", "| X | Y | P(X > Y) | interval | verdict |", "| --- | --- | --- | --- | --- |"]
+    for _, row in table.iterrows():
+        interval = f"[{row['lo']:.2f}, {row['hi']:.2f}]" if n >= MIN_SEEDS_FOR_CI else ""
+        lines.append(f"| {row['X']} | {row['Y']} | {row['P(X > Y)']:.2f} | {interval} | {verdict(row, n)} |")
+    return lines + [""]
