@@ -111,3 +111,4 @@ def test_the_readme_command_gives_the_shipped_runs_numbers(tmp_path, env, method
     recomputed = RunStore(out).read_metrics()
     assert len(recomputed) == len(stored) == iterations + 1
     assert compare_metrics(stored, recomputed) == (None, ())
+

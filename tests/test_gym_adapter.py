@@ -106,12 +106,12 @@ def test_goal_gan_on_gymnasium_robotics_point_maze_raises_coverage():
 
 
 @pytest.mark.slow
-def test_the_readme_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
-    text = (repo_root() / "README.md").read_text()
-    block = text.split("### Your own goal environment")[1].split("```python")[1].split("```")[0]
+def test_the_docs_example_of_an_own_goal_env_runs(tmp_path, monkeypatch):
+    text = (repo_root() / "docs" / "tasks.md").read_text()
+    block = text.split("## Gymnasium goal envs of one's own")[1].split("```python")[1].split("```")[0]
     monkeypatch.chdir(tmp_path)
     namespace = {}
-    exec(compile(block, "README.md", "exec"), namespace)
+    exec(compile(block, "docs/tasks.md", "exec"), namespace)
     assert len(namespace["metrics"]) == 5 and (tmp_path / "runs" / "reach" / "config.json").exists()
 
 

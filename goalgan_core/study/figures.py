@@ -391,6 +391,12 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     aggregates = "\n" + aggregate_markdown(runs["code"]) if not runs["code"].empty else ""
     atomic_write_bytes(paths["SUMMARY.md"], (summary_markdown(summary, scale) + aggregates).encode())
     log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
+    figures_root = repo_root() / "paper_figures"
+    if Path(figure_dir).resolve() in (figures_root.resolve(), (figures_root / "paper").resolve()):
+        from goalgan_core.study.readme_table import update
+
+        if update(repo_root() / "README.md", figures_root):
+            log("README.md: its results table rewritten from the summaries")
 
 
 def read_table(path: Path) -> pd.DataFrame:
