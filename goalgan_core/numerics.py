@@ -25,7 +25,7 @@ MuJoCo is built for one instruction set and does not dispatch at run time, so it
 
 One kernel is not chosen by any variable: torch's square root of a CPU tensor returns other bits on
 other CPU kinds, whatever the table says. The computing path takes its square roots from numpy
-instead (``learner.exact``: correctly rounded, the same on every CPU); that is the pin's version 2
+instead (``goalgan_core.exact``: correctly rounded, the same on every CPU); that is the pin's version 2
 (``PIN``), which every pinned run records.
 
 ``import goalgan_core`` applies the pin (``apply``) before it imports numpy or torch, so every
@@ -62,7 +62,7 @@ MODES = ("pinned", "native")
 
 PIN = 2
 """The pin's version, recorded with every pinned run: 1, the environment table above alone; 2,
-also the correctly rounded square roots of ``learner.exact`` (torch's own square root returns
+also the correctly rounded square roots of ``goalgan_core.exact`` (torch's own square root returns
 other bits on other CPU kinds, under the table too). A run started under pin 1 may continue
 under pin 2 (``upgrades``); the run store records from which outer iteration."""
 

@@ -3,12 +3,13 @@
 Two *profiles* give the algorithmic values, one table each (``PROFILE_TABLES``; docs/profiles.md
 prints them, ``goalgan config --profiles``):
 
-* ``supplement`` (default): the values written in the paper's supplement (B.3-B.5, A.1):
+* ``supplement``: the values written in the paper's supplement (B.3-B.5, A.1):
   gamma 0.998 / lambda 0.995, 100 episodes per TRPO iteration, 400-step episodes with up to
   5 m/s^2, generator 128-128 / discriminator 256-256 ReLU, 200 GAN iterations, unit-variance
   goal noise, replay novelty radius = the success epsilon, N-dim policy 32-32 tanh; where the
   supplement is silent, the code's value (``_SUPPLEMENT``).
-* ``code``: the values of the authors' code (rllab-curriculum): per environment, e.g. point maze
+* ``code`` (the default, ``config.DEFAULT_PROFILE``): the values of the authors' code
+  (rllab-curriculum): per environment, e.g. point maze
   policy 64-64 with fixed std, gamma 0.99 / lambda 1, 20 000 steps per TRPO iteration, generator
   256-256 ReLU / discriminator 128-128 leaky ReLU, 300 GAN iterations, goal noise 0.5, novelty
   radius 0.3, on-policy states into the replay, c=1, 200-step training episodes (the U-maze

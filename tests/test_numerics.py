@@ -132,14 +132,14 @@ def test_the_cpu_kind_tells_apart_two_cpus_of_one_model_name_and_width(monkeypat
 
 
 def test_the_square_roots_on_the_computing_path_are_the_correctly_rounded_ones():
-    """learner.exact.sqrt against Python's math.sqrt (IEEE 754's correctly rounded root; a float32
+    """exact.sqrt against Python's math.sqrt (IEEE 754's correctly rounded root; a float32
     input's root in float64, rounded once to float32, is its correctly rounded float32 root):
     every bit, for contiguous, strided and 0-dim tensors of both precisions."""
     import math
 
     import torch
 
-    from goalgan_core.learner import exact
+    from goalgan_core import exact
 
     values = torch.rand(20_000, generator=torch.Generator().manual_seed(0), dtype=torch.float64) * 10
     for dtype in (torch.float32, torch.float64):
@@ -151,12 +151,12 @@ def test_the_square_roots_on_the_computing_path_are_the_correctly_rounded_ones()
 
 
 def test_the_goal_gans_rmsprop_is_torchs_with_only_the_square_root_changed(monkeypatch):
-    """With torch's square root put back, learner.exact.RMSprop takes torch.optim.RMSprop's steps
+    """With torch's square root put back, exact.RMSprop takes torch.optim.RMSprop's steps
     bit for bit (same parameters and state after 20 steps from the same gradients): the optimiser
     is torch's, state dicts load either way, and only the root's rounding differs."""
     import torch
 
-    from goalgan_core.learner import exact
+    from goalgan_core import exact
 
     monkeypatch.setattr(exact, "sqrt", torch.sqrt)
     gen = torch.Generator().manual_seed(1)

@@ -85,6 +85,19 @@ def test_the_core_library_never_imports_the_study_layer():
     assert not facade, facade
 
 
+def test_the_goal_generators_and_the_learner_never_import_each_other():
+    """Goals and Learner are side by side: a teacher that trains a policy of its own gets it from
+    the TeacherContext, and what both need (the correctly rounded square root) lives below them
+    (``goalgan_core.exact``)."""
+    graph = _module_graph()
+    goals = [m for m in graph if m.startswith("goalgan_core.goals")]
+    learner = [m for m in graph if m.startswith("goalgan_core.learner")]
+    assert goals and learner
+    crossing = [f"{m}: {n}" for m in goals for n, _ in graph[m] if n.startswith("goalgan_core.learner")]
+    crossing += [f"{m}: {n}" for m in learner for n, _ in graph[m] if n.startswith("goalgan_core.goals")]
+    assert not crossing, crossing
+
+
 @pytest.mark.slow
 def test_importing_the_package_does_not_load_the_study_layer():
     import subprocess

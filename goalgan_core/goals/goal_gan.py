@@ -20,7 +20,7 @@ from torch import nn
 from goalgan_core.config import GoalsConfig
 from goalgan_core.goals.base import GoalGenerator, GoalOutcomes
 from goalgan_core.goals.replay import GoalReplay
-from goalgan_core.learner.exact import RMSprop
+from goalgan_core.exact import RMSprop
 
 
 def discriminator_loss(d_real: torch.Tensor, labels: torch.Tensor, d_fake: torch.Tensor,
@@ -61,7 +61,7 @@ class GoalGAN:
         self.generator = _mlp([cfg.noise_dim, *cfg.generator_hidden, goal_dim], nn.ReLU(), nn.Tanh())
         self.discriminator = _mlp([goal_dim, *cfg.discriminator_hidden, 1], d_act, None)
         # TF1 RMSProp defaults of the authors' code: decay 0.9, tiny epsilon
-        # (torch's RMSprop with a square root whose bits do not depend on the CPU: learner.exact)
+        # (torch's RMSprop with a square root whose bits do not depend on the CPU: goalgan_core.exact)
         self.g_opt = RMSprop(self.generator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
         self.d_opt = RMSprop(self.discriminator.parameters(), lr=cfg.lr, alpha=0.9, eps=1e-10)
         if cfg.rmsprop_init:

@@ -17,7 +17,7 @@ import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from goalgan_core.config import TRPOConfig
-from goalgan_core.learner import exact
+from goalgan_core import exact
 from goalgan_core.learner.cg import backtracking_line_search, conjugate_gradient
 from goalgan_core.learner.chunked import ChunkedBatch
 from goalgan_core.learner.policy import GaussianMLPPolicy, gaussian_kl, gaussian_log_prob
