@@ -150,4 +150,59 @@ def test_the_report_judges_the_papers_ant_orderings_and_gaps_from_the_runs():
            for i, c in ((0, 0.2), (100, 0.42), (214, 0.6), (250, 0.6))]
     a5 = targets.loc["A5"].rename("A5").to_frame().T.reset_index(names="check").iloc[0]
     text, _, ok = _measure(pd.DataFrame(oracle + gan), a5)
-    assert ok == "no" and text.startswith("largest gap 0.08 (at iter 100) over iterations 0-214")
+    assert ok == "no (1 seed)" and text.startswith("per outer iteration: largest gap 0.08 (at iter 100) over iterations 0-214")
+
+
+def test_below_five_seeds_a_verdict_says_how_many_seeds_or_seed_pairs_hold():
+    import pandas as pd
+
+    from goalgan_core.study.reproduction import _measure, paper_targets, seed_values, seed_verdict
+
+    targets = paper_targets().set_index("check")
+
+    def target(check):
+        return targets.loc[check].rename(check).to_frame().T.reset_index(names="check").iloc[0]
+
+    a1 = target("A1")  # Ant Maze Goal GAN at 300 against the paper's value
+    paper, tol = float(a1["target"]), float(a1["tolerance"])
+    runs = pd.DataFrame({"env": "ant-maze", "method": "goal-gan", "dim": float("nan"), "seed": [0, 0, 1, 1],
+                         "outer_iteration": [0, 300, 0, 300], "coverage": [0.1, paper + tol / 2, 0.1, paper + 2 * tol]})
+    values = seed_values(runs, a1)
+    assert values.tolist() == [paper + tol / 2, paper + 2 * tol]
+    assert seed_verdict(a1, values, runs) == "mixed (1 of 2 seeds within the tolerance)"
+    assert seed_verdict(a1, values[:1], runs) == "yes (1 seed)"
+    text, _, _ = _measure(runs, a1)
+    assert f"(2 seeds: {values[0]:.2f}, {values[1]:.2f})" in text
+
+    f3b = target("F3b")  # Free Ant uniform + L2: the paper's 0.0, tolerance 0.06
+    flat = pd.DataFrame({"env": "free-ant", "method": ["uniform-l2", "goal-gan"], "dim": float("nan"), "seed": 0,
+                         "outer_iteration": 40, "coverage": [0.02, 0.05]})
+    f3b["iteration"] = "40"
+    assert seed_verdict(f3b, seed_values(flat, f3b), flat) == "not informative at this scale"
+
+    # an ordering step over two seeds each: 0.6 and 0.4 against 0.5 and 0.3 -> 3 of 4 pairs, margin +0.10
+    a4 = target("A4")
+    rows = [{"env": "ant-maze", "method": m, "seed": s, "outer_iteration": i, "coverage": c if i else 0.0}
+            for m, cs in (("goal-gan", (0.6, 0.4)), ("sagg-riac", (0.5, 0.3))) for s, c in enumerate(cs)
+            for i in (0, 300)]
+    text, _, _ = _measure(pd.DataFrame(rows), a4)
+    assert "goal-gan > sagg-riac holds (0.50 vs 0.40), 3 of 4 seed pairs, margin +0.10" in text
+
+
+def test_the_oracle_gap_is_stated_per_outer_iteration_and_per_training_env_step():
+    import pandas as pd
+
+    from goalgan_core.study.reproduction import _measure, paper_targets
+
+    targets = paper_targets().set_index("check")
+    a5 = targets.loc["A5"].rename("A5").to_frame().T.reset_index(names="check").iloc[0]
+    # the oracle trains 3 TRPO iterations an outer iteration to Goal GAN's 5: 60 against 100 steps each;
+    # per iteration it is 0.1 below, per env step the two curves are the same line (coverage = steps / 1000)
+    its = range(0, 215, 10)
+    rows = [{"env": "ant-maze", "method": "goal-gan", "seed": 0, "outer_iteration": i, "env_steps": 100 * i,
+             "coverage": 100 * i / 30000} for i in its]
+    rows += [{"env": "ant-maze", "method": "oracle", "seed": 0, "outer_iteration": i, "env_steps": 60 * i,
+              "coverage": 60 * i / 30000} for i in its]
+    text, _, ok = _measure(pd.DataFrame(rows), a5)
+    assert text.startswith("per outer iteration: largest gap 0.28 (at iter 210)")  # (100 - 60) * 210 / 30000
+    assert "per training env step: largest gap 0.00" in text and ok == "no (1 seed)"

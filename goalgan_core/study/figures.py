@@ -54,10 +54,12 @@ ANALOGUE_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0, 1, 2, 3, 4]}
 """Seeds of the point-mass U-maze analogues of Ant figures (supplement Fig. 8) when ``seeds`` is
 None: at ``quick`` (60 outer iterations, 5-10 min a run) three seeds keep ``make figures`` shorter."""
 
-ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0]}
+ANT_SEEDS = {"smoke": [0], "quick": [0, 1], "paper": [0, 1, 2]}
 """Seeds of the Ant runs a figure uses when its ``ant_seeds`` parameter is None: an Ant run at the
-quick scale takes 10-30 min here (README), so the quick figures use two seeds (the snapshot
-figures the first); at the paper's budget a run is 3-5 h here (docs/ant.md), so seed 0."""
+quick scale takes 10-30 min here, so the quick figures use two seeds (the snapshot figures the
+first); at the paper's budget the queue's three seeds (docs/ant.md), drawn as far as they got:
+the curves average a method's finished seeds and draw a seed in progress apart
+(``plotting._mean_with_band``), the snapshot figures draw seed 0."""
 
 ANT_PANELS: dict[str, tuple[str, ...]] = {
     "baselines": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac"),

@@ -33,28 +33,43 @@ def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:
     return table.to_numpy(), table.columns.to_numpy()
 
 
-def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, marker: str | None = None) -> None:
+def _mean_with_band(ax, frame: pd.DataFrame, x_column: str, label_seeds: bool, marker: str | None = None,
+                    faint_seeds: bool = False) -> None:
     """One line (mean over seeds) and band (``mean_and_band``) per method, over the x values every seed reached;
-    methods in ``METHOD_ORDER`` (others after them, in the frame's order)."""
+    methods in ``METHOD_ORDER`` (others after them, in the frame's order). Where a frame marks runs
+    ``finished``, a method's unfinished runs beside finished ones are drawn apart, dashed and marked
+    in progress, and not averaged (the mean would stop where they stop); ``faint_seeds``: each
+    averaged seed also drawn faintly."""
     groups = dict(tuple(frame.groupby("method", sort=False)))
     rank = {m: i for i, m in enumerate(METHOD_ORDER)}
     for method in sorted(groups, key=lambda m: rank.get(m, len(rank))):
         group = groups[method]
+        known = method in METHODS_BY_NAME or method in USER_METHODS or is_plugin(method)
+        colour = method_spec(method).colour if known else None  # a registered teacher's own colour and legend
+        name = method_spec(method).legend if known else method
+        if "finished" in group and group["finished"].any() and not group["finished"].all():
+            for seed, run in group[~group["finished"]].groupby("seed"):
+                run = run.sort_values(x_column)
+                ax.plot(run[x_column], run["coverage"], color=colour, linestyle="--", linewidth=0.9, alpha=0.8,
+                        label=f"{name} seed {seed} (in progress, not averaged)")
+            group = group[group["finished"]]
         scores, x = _pivot(group, "coverage", x_column)
         keep = ~np.isnan(scores).any(axis=0)
         mean, lo, hi = mean_and_band(scores[:, keep])
-        known = method in METHODS_BY_NAME or method in USER_METHODS or is_plugin(method)
-        colour = method_spec(method).colour if known else None  # a registered teacher's own colour and legend
-        label = (method_spec(method).legend if known else method) + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
+        label = name + (f" ({scores.shape[0]} seed{'' if scores.shape[0] == 1 else 's'})" if label_seeds else "")
         ax.plot(x[keep], mean, color=colour, marker=marker, label=label)
         ax.fill_between(x[keep], lo, hi, color=colour, alpha=0.25, linewidth=0)
+        if faint_seeds and scores.shape[0] > 1:
+            for row in scores[:, keep]:
+                ax.plot(x[keep], row, color=colour, linewidth=0.5, alpha=0.35)
 
 
-def plot_coverage_curves(metrics: pd.DataFrame, ax=None, title: str | None = None):
-    """Coverage vs outer iteration, one line and band per method. ``metrics`` has columns
-    method, seed, outer_iteration, coverage."""
+def plot_coverage_curves(metrics: pd.DataFrame, ax=None, title: str | None = None, faint_seeds: bool = False):
+    """Coverage vs outer iteration, one line and band per method (n seeds in the legend; runs in
+    progress apart, ``_mean_with_band``). ``metrics`` has columns method, seed, outer_iteration,
+    coverage (and ``finished``)."""
     ax = ax or plt.subplots(figsize=(5, 3.6))[1]
-    _mean_with_band(ax, metrics, "outer_iteration", label_seeds=True)
+    _mean_with_band(ax, metrics, "outer_iteration", label_seeds=True, faint_seeds=faint_seeds)
     ax.set_xlabel("Outer Iterations")
     ax.set_ylabel("Coverage")
     ax.set_ylim(0, 1)

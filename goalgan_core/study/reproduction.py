@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from goalgan_core.study.stats import mean_and_interval
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, mean_and_interval
 
 def paper_targets() -> pd.DataFrame:
     """The acceptance table as a DataFrame (one row per check and dimension)."""
@@ -65,10 +65,57 @@ ORDER_ALSO_AT = 150
 """A4 is judged at the row's iteration and here (half the paper's budget)."""
 
 
-def _mean_curve(metrics: pd.DataFrame, method: str) -> pd.Series:
-    """Mean coverage over seeds per outer iteration that every seed of the method reached."""
-    table = metrics[metrics["method"] == method].pivot_table(index="outer_iteration", columns="seed", values="coverage")
+def _mean_curve(metrics: pd.DataFrame, method: str, values: str = "coverage") -> pd.Series:
+    """Mean ``values`` (coverage, or training env steps) over seeds per outer iteration that every
+    seed of the method reached."""
+    table = metrics[metrics["method"] == method].pivot_table(index="outer_iteration", columns="seed", values=values)
     return table.dropna().mean(axis=1)
+
+
+def _seed_curves(metrics: pd.DataFrame, method: str) -> dict[int, pd.Series]:
+    """Each seed's coverage curve of a method, by outer iteration."""
+    rows = metrics[metrics["method"] == method]
+    return {int(s): run.set_index("outer_iteration")["coverage"].sort_index() for s, run in rows.groupby("seed")}
+
+
+def _pairs_note(a: dict[int, pd.Series], b: dict[int, pd.Series], rel: str, tol: float, it: int) -> str:
+    """How many (seed of a, seed of b) pairs a step holds on at ``it``, and the mean margin."""
+    held, margins = 0, []
+    for x in a.values():
+        for y in b.values():
+            xv, yv = float(x.loc[:it].iloc[-1]), float(y.loc[:it].iloc[-1])
+            margins.append(xv - yv)
+            held += (xv > yv) if rel == ">" else (abs(xv - yv) <= tol)
+    return f"{held} of {len(margins)} seed pair{'s' if len(margins) > 1 else ''}, margin {np.mean(margins):+.2f}"
+
+
+def not_informative(metrics: pd.DataFrame, wanted: int, tol: float) -> bool:
+    """Whether no check of a row can tell methods apart at the scale its runs have: every curve of
+    the task (every method, every seed) stays within the row's tolerance of 0 up to ``wanted``."""
+    upto = metrics[metrics["outer_iteration"] <= wanted]
+    return bool(len(upto)) and float(upto["coverage"].max()) <= tol
+
+
+def _per_step_gap(metrics: pd.DataFrame, a: str, b: str, wanted: int) -> str:
+    """The A5 / F4 gap with training env steps as the axis: both mean curves (coverage against the
+    mean over seeds of the env steps) read at the env steps of ``a``'s iterations up to ``wanted``
+    that ``b``'s curve spans (linear between its iterations)."""
+    if "env_steps" not in metrics:
+        return ""
+    cov = {m: _mean_curve(metrics, m) for m in (a, b)}
+    steps = {m: _mean_curve(metrics, m, "env_steps") for m in (a, b)}
+    if any(c.empty for c in cov.values()):
+        return ""
+    xs = steps[a][steps[a].index <= wanted]
+    xs = xs[(xs >= steps[b].min()) & (xs <= steps[b].max())]
+    if xs.empty:
+        return ""
+    ya = cov[a].loc[xs.index].to_numpy()
+    yb = np.interp(xs.to_numpy(), steps[b].to_numpy(), cov[b].to_numpy())
+    gap = np.abs(ya - yb)
+    at = float(xs.iloc[int(np.argmax(gap))])
+    return (f"; per training env step: largest gap {gap.max():.2f} (at {at / 1e6:.1f} M steps) over "
+            f"0-{xs.max() / 1e6:.1f} M, {a} >= {b} at {100 * float((ya >= yb).mean()):.0f}% of them")
 
 
 def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, str]:
@@ -88,9 +135,13 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
             return "no runs", None, ""
         gap = (a[common] - b[common]).abs()
         above = float((a[common] >= b[common]).mean())
-        text = (f"largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations 0-{int(common.max())}; "
-                f"{spec[0]} >= {spec[1]} at {100 * above:.0f}% of them")
-        return text, None, "yes" if gap.max() <= tol else "no"
+        seeds = min(len(_seed_curves(metrics, m)) for m in spec)
+        text = (f"per outer iteration: largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations "
+                f"0-{int(common.max())}; {spec[0]} >= {spec[1]} at {100 * above:.0f}% of them"
+                + _per_step_gap(metrics, *spec, wanted))
+        if not_informative(metrics[metrics["method"].isin(spec)], wanted, tol):
+            return text, None, "not informative at this scale"
+        return text, None, ("yes" if gap.max() <= tol else "no") + _seeds_mark(seeds)
     curves = {m: _mean_curve(metrics, m) for m in {m for a, _, b in spec for m in (a, b)}}
     missing = sorted(m for m, c in curves.items() if c.empty)
     if len(missing) == len(curves):
@@ -109,12 +160,19 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
             x, y = curves[a].loc[:it].iloc[-1], curves[b].loc[:it].iloc[-1]
             held = bool(x > y) if rel == ">" else bool(abs(x - y) <= tol)
             holds.append(held)
-            checks.append(f"{a} {rel} {b} {'holds' if held else 'fails'} ({x:.2f} vs {y:.2f})")
+            pairs = _pairs_note(_seed_curves(metrics, a), _seed_curves(metrics, b), rel, tol, it)
+            checks.append(f"{a} {rel} {b} {'holds' if held else 'fails'} ({x:.2f} vs {y:.2f}), {pairs}")
         parts.append(f"at {at}{'' if it == at else f' (iter {it})'}: " + ", ".join(checks))
     if missing:
         parts.append(f"not judged, no runs: {', '.join(missing)}")
-    ok = "-" if missing or not holds else ("yes" if all(holds) else "no")
+    seeds = min((len(_seed_curves(metrics, m)) for m in curves if m not in missing), default=0)
+    ok = "-" if missing or not holds else ("yes" if all(holds) else "no") + _seeds_mark(seeds)
     return "; ".join(parts), None, ok
+
+
+def _seeds_mark(seeds: int) -> str:
+    """What a verdict from one seed says of itself."""
+    return " (1 seed)" if seeds == 1 else ""
 
 
 SNAPSHOT_COLUMNS = {"S1": "goals/n_regions"}
@@ -164,7 +222,43 @@ def _measure(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
     last = _last_mean(sub, wanted)
     if interval is None:
         return f"{mean:.2f} (seed {int(sub['seed'].iloc[0])}{where})", mean, last
+    if len(values) < MIN_SEEDS_FOR_CI:  # below an interval's seeds, each seed's value
+        return f"{mean:.2f} ({len(values)} seeds: {', '.join(f'{v:.2f}' for v in values)}{where})", mean, last
     return f"{mean:.2f} {interval} ({len(values)} seeds{where})", mean, last
+
+
+def seed_values(metrics: pd.DataFrame, row: pd.Series) -> np.ndarray:
+    """Each seed's coverage of a value row (its method, task and dimension) at the row's iteration,
+    or the last one the seed reached before it."""
+    sub = metrics[(metrics["env"] == row["env"]) & (metrics["method"] == row["method"])] if len(metrics) else metrics
+    if len(sub) and pd.notna(row["dim"]):
+        sub = sub[sub["dim"] == int(row["dim"])]
+    wanted = int(row["iteration"])
+    return np.array([float(run[run["outer_iteration"] <= wanted].sort_values("outer_iteration")["coverage"].iloc[-1])
+                     for _, run in sub.groupby("seed")]) if len(sub) else np.zeros(0)
+
+
+def seed_verdict(row: pd.Series, values: np.ndarray, metrics: pd.DataFrame) -> str | None:
+    """A value row's verdict below ``MIN_SEEDS_FOR_CI`` seeds, as far as its seeds hold: 'yes (1
+    seed)', or 'yes' / 'no' / 'mixed' with how many seeds are within the tolerance; 'not
+    informative at this scale' where every run of the task stays within the tolerance of 0 (the
+    target then tells nothing apart). None from ``MIN_SEEDS_FOR_CI`` seeds on (the interval's
+    verdict stands)."""
+    if not len(values) or pd.isna(row["tolerance"]):
+        return None
+    tol, target = float(row["tolerance"]), float(row["target"])
+    task = metrics[metrics["env"] == row["env"]]
+    if pd.notna(row["dim"]) and "dim" in task:
+        task = task[task["dim"] == int(row["dim"])]
+    if target <= tol and not_informative(task, int(row["iteration"]), tol):
+        return "not informative at this scale"
+    if len(values) >= MIN_SEEDS_FOR_CI:
+        return None
+    within = int((np.abs(values - target) <= tol).sum())
+    if len(values) == 1:
+        return f"{'yes' if within else 'no'} (1 seed)"
+    word = "yes" if within == len(values) else "no" if within == 0 else "mixed"
+    return f"{word} ({within} of {len(values)} seeds within the tolerance)"
 
 
 def verdict(row: pd.Series, mean: float | None) -> str:
@@ -201,6 +295,8 @@ def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("su
         for p in profiles:
             text, mean, last = _measure(runs[p], row)
             ok = verdict(row, mean) if simple or row["check"] == "M1" else "-"
+            if simple and mean is not None and row["check"] not in COMPARISONS:
+                ok = seed_verdict(row, seed_values(runs[p], row), runs[p]) or ok
             if row["check"] in COMPARISONS:  # _compare gives its verdict in place of the 'last' column
                 ok, last = (last or "-"), ""
             rows.append({**paper, "profile": p, "ours": text, "last": last, "ok": ok, "measured": text != "no runs"})
@@ -232,8 +328,12 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
              f"iteration the runs reached (marked). 'last {LAST}' = the mean over seeds of each seed's mean "
              f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "
              "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = "
-             "the first value within the tolerance of the target (M1: every seed's best within it of 1.0); a "
-             "shorter budget than the paper's is the usual reason for 'no'.", "",
+             "the first value within the tolerance of the target (M1: every seed's best within it of 1.0); below 5 "
+             "seeds, how many seeds are (a single seed's verdict says '(1 seed)'), and an ordering step how many "
+             "seed pairs it holds on; 'not informative at this scale' where every run of the task stays within the "
+             "tolerance of 0, so the check tells nothing apart. A5 and F4 compare the curves per outer iteration "
+             "(the paper's axis; their verdict) and per training env step. A shorter budget than the paper's is "
+             "the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
              "| --- | --- | --- | --- | --- | --- | --- |" + " --- | --- | --- |" * len(profiles)]
     paper_columns = ["check", "env", "method", "N", "iteration", "paper", "tol"]
