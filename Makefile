@@ -8,7 +8,7 @@ TEST_WORKERS ?= 2
 RESULTS ?= results
 REPRODUCED ?= reproduced
 
-.PHONY: venv test figures paper-figures reproduce study bench ant-queue teacher-grid ant-quick-grid canonical clean-venv
+.PHONY: venv test figures paper-figures reproduce study bench grid clean-venv
 
 $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 	bash scripts/setup_venv.sh
@@ -41,27 +41,14 @@ paper-figures: venv
 reproduce: venv
 	$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --out $(REPRODUCED)
 
-# the paper-budget Ant queue (docs/ant.md), one run at a time at one thread, until MINUTES have
-# passed; run it again to continue (on any machine: commit results/paper as it stands)
+# the study's long grids (goalgan grid --help): NAME=canonical (the recompute of stale shipped runs,
+# docs/figures.md), teacher-grid (docs/results.md), ant-quick-grid and ant-queue (docs/ant.md); one
+# run at a time at one thread until MINUTES have passed; run it again to continue (on any machine:
+# commit results/ as it stands)
 MINUTES ?= 120
-ant-queue: venv
-	$(VENV)/bin/goalgan ant-queue --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
-
-# the later teachers' comparison on the point-mass tasks (docs/results.md), seed-major, one run at a
-# time at one thread, until MINUTES have passed; run it again to continue
-teacher-grid: venv
-	$(VENV)/bin/goalgan teacher-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
-
-# the quick-scale Ant grid (docs/ant.md): every other method on both Ant tasks, seeds 0-1, a
-# method's four runs together, one run at a time at one thread, until MINUTES have passed
-ant-quick-grid: venv
-	$(VENV)/bin/goalgan ant-quick-grid --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
-
-# the canonical recompute (docs/figures.md): every stale run of the quick-scale archive recomputed
-# from its seed under today's pin and routes, one at a time at one thread, each put in the stored
-# run's place as it finishes, until MINUTES have passed; run it again to continue
-canonical: venv
-	$(VENV)/bin/goalgan canonical --out $(RESULTS) --jobs 1 --threads 1 --stop-after-minutes $(MINUTES)
+NAME ?= canonical
+grid: venv
+	$(VENV)/bin/goalgan grid $(NAME) --out $(RESULTS) --jobs 1 --threads 1 --minutes $(MINUTES)
 
 study: venv
 	$(VENV)/bin/goalgan study --scale $(SCALE) --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) --results $(RESULTS) --figures study_figures

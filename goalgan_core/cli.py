@@ -101,24 +101,23 @@ def build_parser() -> argparse.ArgumentParser:
     conf.add_argument("--dim", type=int, default=None)
     conf.add_argument("--maze-file", default=None)
     conf.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    queues = {"ant-queue": "advance the paper-budget Ant queue (every method of the paper's Ant figures, in a fixed "
-                           "order; docs/ant.md) until the stop condition",
-              "teacher-grid": "advance the runs of the later teachers' comparison (every teacher, Goal GAN and "
-                              "uniform on the point-mass tasks, 5 seeds; docs/results.md) until the stop condition",
-              "ant-quick-grid": "advance the quick-scale Ant grid (every method but Goal GAN and uniform on both Ant "
-                                "tasks, seeds 0-1, a method's four runs together; docs/ant.md) until the stop condition",
-              "canonical": "recompute every stale run of the quick-scale archive (other numerics than today's pin, or "
-                           "another config or route than goalgan run gives today) and put it in the stored run's "
-                           "place once it finishes (docs/figures.md) until the stop condition"}
-    for name, text in queues.items():
-        queue = sub.add_parser(name, help=text)
-        queue.add_argument("--out", default="results", help="results tree (default: results)")
-        queue.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1: one core each)")
-        queue.add_argument("--threads", type=int, default=1, help="threads per run (default 1)")
-        queue.add_argument("--stop-after-minutes", type=float, default=None, metavar="M",
-                           help="start no outer iteration that would end more than M minutes from now")
-        queue.add_argument("--status", action="store_true", help="print where each run stands, run nothing")
-        queue.add_argument("--no-progress", action="store_true", help="no periodic status lines")
+    from goalgan_core.study.grids import GRIDS  # the registry only: its modules load on use
+
+    names = "\n".join(f"  {g.name}: {g.description}" for g in GRIDS.values())
+    grid = sub.add_parser("grid", help="advance one of the study's long grids until a stop condition, or say where "
+                                       "its runs stand", description=f"The study's grids:\n{names}",
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+    grid.add_argument("name", choices=list(GRIDS), metavar="NAME", help=", ".join(GRIDS))
+    grid.add_argument("--out", default="results", help="results tree (default: results)")
+    grid.add_argument("--jobs", type=int, default=1, help="runs at a time (default 1: one core each)")
+    grid.add_argument("--threads", type=int, default=1, help="threads per run (default 1)")
+    grid.add_argument("--minutes", "--stop-after-minutes", dest="stop_after_minutes", type=float, default=None,
+                      metavar="M", help="start no outer iteration that would end more than M minutes from now")
+    grid.add_argument("--status", action="store_true", help="print where each run stands, run nothing")
+    grid.add_argument("--dry-run", action="store_true",
+                      help="print each run's standing and the core-hours left at its method's measured seconds per "
+                           "outer iteration, and their sum; run nothing")
+    grid.add_argument("--no-progress", action="store_true", help="no periodic status lines")
     rep = sub.add_parser("reproduce", help="recompute stored runs from their config and seed and compare the metrics")
     rep.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
     rep.add_argument("--shipped", metavar="RESULTS", default=None,
@@ -136,6 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
+    for command, func in ((run, _run), (study, _study), (sweep, _sweep), (figs, _figures), (conf, _config),
+                          (grid, _grid), (rep, _reproduce), (show, _show)):
+        command.set_defaults(func=func)
     return parser
 
 
@@ -189,24 +191,10 @@ def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "run":
-            return _run(args)
-        if args.command == "study":
-            return _study(args)
-        if args.command == "figures":
-            return _figures(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command in QUEUES:
-            return _queue(args)
-        if args.command == "show":
-            return _show(args)
-        if args.command == "reproduce":
-            return _reproduce(args)
-        if args.command == "config":
-            return _config(args)
-        build_parser().print_help()
-        return 2
+        if getattr(args, "func", None) is None:
+            build_parser().print_help()
+            return 2
+        return args.func(args)
     except GoalGANError as err:
         print(f"goalgan: error: {err}", file=sys.stderr)
         return 2
@@ -289,32 +277,29 @@ def _sweep(args: argparse.Namespace) -> int:
     return 1 if report.failed else 0
 
 
-QUEUES = {"ant-queue": "ant_queue", "teacher-grid": "teacher_grid", "ant-quick-grid": "ant_quick_grid",
-          "canonical": "canonical"}
-"""The commands that advance a fixed list of runs, and their modules in ``goalgan_core.study``."""
+def _grid(args: argparse.Namespace) -> int:
+    """``goalgan grid NAME``: print where its runs stand (``--status``, ``--dry-run`` with the cost
+    left), or advance it until the stop condition."""
+    from goalgan_core.study.grids import grid
 
-
-def _queue(args: argparse.Namespace) -> int:
-    """``ant-queue``, ``teacher-grid`` and ``ant-quick-grid``: print where the runs stand, or
-    advance them."""
-    import importlib
-
-    module = importlib.import_module(f"goalgan_core.study.{QUEUES[args.command]}")
-    rows = module.status(args.out)
-    if args.status:
+    chosen = grid(args.name)
+    if args.status or args.dry_run:
         import pandas as pd
 
-        print(pd.DataFrame(rows).to_string(index=False), flush=True)
-        if rows and "left_h" in rows[0]:
+        rows = chosen.status(args.out)
+        table = pd.DataFrame(rows)
+        print((table if args.dry_run or table.empty else table.drop(columns="left_h")).to_string(index=False), flush=True)
+        if args.dry_run:
             print(f"about {sum(r['left_h'] for r in rows):.1f} core-hours left (each run at its method's measured "
                   "seconds per outer iteration on its task)")
         return 0
     if args.jobs < 1 or args.threads < 1:
         raise ConfigError(f"--jobs {args.jobs} and --threads {args.threads} must be >= 1")
     _, deadline = _stop_condition(args)
+    rows = chosen.load().status(args.out)
     left = sum(r["done"] < r["total"] for r in rows)
-    print(f"{args.command}: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
-    reports = module.advance(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
+    print(f"grid {args.name}: {left} of {len(rows)} runs unfinished, {args.jobs} at a time -> {args.out}", flush=True)
+    reports = chosen.advance(args.out, args.jobs, args.threads, deadline, progress=not args.no_progress)
     failed = [f for r in reports for f in r.failed]
     for spec, error in failed:
         print(f"goalgan: error: run failed: {spec.task}/{spec.method}/seed_{spec.seed}: {error}", file=sys.stderr)

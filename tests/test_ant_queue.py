@@ -11,7 +11,9 @@ from goalgan_core.study.costs import method_costs
 
 
 def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_papers_curve_ends(tmp_path):
-    rows = ant_queue.status(tmp_path)
+    from goalgan_core.study.grids import grid
+
+    rows = grid("ant-queue").status(tmp_path)
     runs = [r["run"] for r in rows]
     first = {run: i for i, run in reversed(list(enumerate(runs)))}
     assert len(runs) == len(set(runs)) and "free-ant/sagg-riac/seed_0" not in runs  # Free Ant's panels have none
@@ -28,29 +30,39 @@ def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_pape
     assert all(r["left_h"] > 0 for r in rows)  # nothing stored: every run has its whole cost ahead
 
 
-def test_the_quick_grid_runs_each_methods_four_runs_together_with_the_oracle_last(tmp_path, capsys):
+def test_the_quick_grid_runs_what_fig02_and_supp08_draw_method_by_method_with_the_oracle_last(tmp_path, capsys):
     from goalgan_core.study import ant_quick_grid
-    from goalgan_core.study.figures import ANT_PANELS
+    from goalgan_core.study.figures import ant_figure_specs, variant_ant_specs
 
     rows = ant_quick_grid.status(tmp_path)
-    methods = [r["run"].split("/")[1] for r in rows]
-    assert len(rows) == len({r["run"] for r in rows}) == 28 and {r["total"] for r in rows} == {40}
-    assert all(len(set(methods[i:i + 4])) == 1 for i in range(0, 28, 4))  # method-major: four runs each
-    assert methods[-4:] == ["oracle"] * 4 and not {"goal-gan", "uniform"} & set(methods)
-    figure_methods = set(ANT_PANELS["baselines"] + ANT_PANELS["ablations"]) - {"goal-gan", "uniform"}
-    assert figure_methods | {"goal-gan-true-label", "goal-gan-progress"} == set(methods)  # fig02's and supp08's
-    assert {r["run"].split("/")[0] for r in rows[:4]} == {"ant-maze", "free-ant"}
-    assert main(["ant-quick-grid", "--out", str(tmp_path), "--status"]) == 0
+    grid = [(r["spec"].task, r["spec"].method, r["spec"].seed) for r in rows]
+    drawn = {(s.task, s.method, s.seed) for s in ant_figure_specs("quick", ant_quick_grid.SEEDS)
+             + variant_ant_specs("quick", ant_quick_grid.SEEDS)}
+    assert set(grid) == {t for t in drawn if t[1] not in ("goal-gan", "uniform")}  # the archive has those two
+    assert len(grid) == len(set(grid)) and ("free-ant", "sagg-riac", 0) not in grid  # Fig. 2: the Ant Maze only
+    methods = [m for _, m, _ in grid]
+    assert methods == sorted(methods, key=methods.index)  # method-major: each method's runs together
+    assert methods[-1] == "oracle" and {r["total"] for r in rows} == {40}
+    assert main(["grid", "ant-quick-grid", "--out", str(tmp_path), "--status"]) == 0
     assert "free-ant/oracle/seed_1" in capsys.readouterr().out
+
+
+def test_every_run_of_the_ant_queue_is_one_a_figure_draws_at_the_papers_budget(tmp_path):
+    from goalgan_core.study.figures import VARIANTS, ant_figure_specs
+
+    drawn = {(s.task, s.method) for s in ant_figure_specs("paper", (0,))}
+    drawn |= {(env, m) for env in ("ant-maze", "free-ant") for m in VARIANTS}  # supp. Fig. 8's
+    queued = {(r["spec"].task, r["spec"].method) for r in ant_queue.status(tmp_path)}
+    assert queued <= drawn
 
 
 @pytest.mark.slow
 def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
     reports = ant_queue.advance(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
     assert all(not r.done for r in reports) and not any(tmp_path.rglob("config.json"))
-    assert main(["ant-queue", "--out", str(tmp_path), "--status"]) == 0
+    assert main(["grid", "ant-queue", "--out", str(tmp_path), "--status"]) == 0
     assert "ant-maze/sagg-riac/seed_0" in capsys.readouterr().out
-    assert main(["ant-queue", "--out", str(tmp_path), "--stop-after-minutes", "0"]) == 2
+    assert main(["grid", "ant-queue", "--out", str(tmp_path), "--minutes", "0"]) == 2
 
 
 @pytest.mark.slow

@@ -49,6 +49,9 @@ def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
     _edit_manifest(current, lambda m: m["config"]["run"].update(outer_iterations=length - 1))
     assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)  # a run's length is its stop rule: kept
     assert canonical.overrides(current, SPECS[0], SCALE, PROFILE) == {"run.outer_iterations": str(length - 1)}
+    # a section the method never reads: a teacher default changed since changes no uniform run
+    _edit_manifest(current, lambda m: m["config"]["teacher"].update(covar_components=[5, 6, 7]))
+    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)
     _edit_manifest(current, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: route 0
     assert config_of(SPECS[0], SCALE, PROFILE).trpo.chunk_rows != 0
     assert canonical.stale(current, SPECS[0], SCALE, PROFILE)

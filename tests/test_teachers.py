@@ -189,6 +189,6 @@ def test_the_teacher_grid_command_prints_its_standing_and_past_its_deadline_star
     reports = teacher_grid.advance(tmp_path, deadline=time.time() - 1, log=lambda _: None, progress=False)
     assert len(reports) == 1 and not reports[0].done and len(reports[0].stopped) == len(teacher_grid.specs())
     assert not any(tmp_path.rglob("config.json"))
-    assert main(["teacher-grid", "--out", str(tmp_path), "--status"]) == 0
+    assert main(["grid", "teacher-grid", "--out", str(tmp_path), "--status"]) == 0
     assert "quick/code/point-maze/alp-gmm/seed_0" in capsys.readouterr().out
-    assert main(["teacher-grid", "--out", str(tmp_path), "--jobs", "0"]) == 2
+    assert main(["grid", "teacher-grid", "--out", str(tmp_path), "--jobs", "0"]) == 2

@@ -1,9 +1,9 @@
 """The paper-budget Ant queue: every method of the paper's Ant figures at the paper's budget, one
-run after another, so that whoever has a free core advances it (``goalgan ant-queue``).
+run after another, so that whoever has a free core advances it (``goalgan grid ant-queue``).
 
-A paper-budget Ant run costs 3.5-6 h of one core and the queue some tens of core-hours (``goalgan
-ant-queue --status`` and ``goalgan sweep --dry-run`` project what is left from each method's
-measured seconds per iteration): it spans many stretches of work on several machines. Each call runs the queue's runs in order, resuming the one
+A paper-budget Ant run costs 4-12 h of one core and the queue some tens of core-hours (``goalgan
+grid ant-queue --status`` projects what is left from each method's measured seconds per
+iteration): it spans many stretches of work on several machines. Each call runs the queue's runs in order, resuming the one
 it stopped in, until its stop condition; finished runs are skipped. The runs land in the study
 layout (``<results>/paper/code/<task>/<method>/seed_<s>``), which fig02 at paper scale and the
 report read, and are committed as they stand (state.pt included: docs/ant.md).
@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from goalgan_core.study import canonical, sweep
-from goalgan_core.study.budget import seconds_per_iteration
 from goalgan_core.study.grid import RunSpec, Step, run_name, standing
 
 SCALE, PROFILE = "paper", "code"
@@ -62,17 +61,13 @@ ANT_TASKS = ("ant-maze", "free-ant")
 
 
 def status(results: str | Path) -> list[dict]:
-    """Each queued run with its step, iterations done and total, in queue order, and the core-hours
-    left at its method's measured seconds per iteration on its task (``budget.projection``); the
-    recomputes last (``canonical.stale_status``: their iterations recomputed so far)."""
+    """Each queued run with its step, iterations done and total, in queue order; the recomputes
+    last (``canonical.stale_status``: their iterations recomputed so far)."""
     rows = [{"step": step.name, "spec": spec, "run": run_name(spec),
              **standing(results, spec, SCALE, PROFILE, step.overrides)} for step in QUEUE for spec in step.specs]
     recomputes = canonical.specs(results, SCALE, PROFILE, ANT_TASKS)
-    rows += [{"step": RECOMPUTE, "spec": spec, **row}
-             for spec, row in zip(recomputes, canonical.stale_status(results, SCALE, PROFILE, ANT_TASKS))]
-    per_itr = seconds_per_iteration([r["spec"] for r in rows], SCALE, PROFILE, results)
-    return [{**{k: v for k, v in r.items() if k != "spec"},
-             "left_h": round(max(0, r["total"] - r["done"]) * per_itr[r["spec"]] / 3600, 1)} for r in rows]
+    return rows + [{"step": RECOMPUTE, "spec": spec, **row}
+                   for spec, row in zip(recomputes, canonical.stale_status(results, SCALE, PROFILE, ANT_TASKS))]
 
 
 def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,

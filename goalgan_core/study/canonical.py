@@ -1,4 +1,4 @@
-"""The canonical recompute (``goalgan canonical``, docs/figures.md): every stored run of the
+"""The canonical recompute (``goalgan grid canonical``, docs/figures.md): every stored run of the
 quick-scale archive that was not computed the way a run of today's code computes it, recomputed
 from its seed and put in its place, so that a run of the README's command gives the shipped
 numbers and ``goalgan reproduce`` says identical for every shipped run on every CPU kind the pin
@@ -27,6 +27,7 @@ from typing import Callable, Optional, Sequence
 
 from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
+from goalgan_core.goals import sections_unread
 from goalgan_core.methods import BEYOND_METHODS
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
@@ -57,14 +58,17 @@ def overrides(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: s
 def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
     """Whether a stored run was computed otherwise than today's code computes its spec: other
     numerics than the pin of today, or another config (route keys included; its length aside,
-    ``overrides``)."""
+    ``overrides``; the sections its method never reads aside, ``goals.sections_unread``)."""
     store = RunStore(run_dir)
     manifest = store.read_manifest()
     recorded = manifest.get("numerics") or {}
     if recorded.get("mode") != "pinned" or recorded.get("pin") != numerics.PIN:
         return True
-    today = config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile))
-    return store.read_config(manifest).to_dict() != today.to_dict()
+    today = config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile)).to_dict()
+    stored = store.read_config(manifest).to_dict()
+    for section in sections_unread(spec.method):  # e.g. a teacher default changes no Goal GAN run
+        stored.pop(section, None), today.pop(section, None)
+    return stored != today
 
 
 def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
@@ -138,7 +142,7 @@ def stale_status(results: str | Path, scale: str = SCALE, profile: str = PROFILE
     for spec in specs(results, scale, profile, tasks):
         staged = run_path(staging(results), scale, profile, spec)
         extra = overrides(run_path(results, scale, profile, spec), spec, scale, profile)
-        rows.append({"run": run_name(spec), "done": max(0, stored_iterations(staged)),
+        rows.append({"run": run_name(spec), "spec": spec, "done": max(0, stored_iterations(staged)),
                      "total": config_of(spec, scale, profile, extra).run.outer_iterations})
     return rows
 
@@ -170,7 +174,7 @@ def recompute(results: str | Path, threads: int = 1, deadline: Optional[float] =
 
 
 PARTS: tuple[tuple[str, Optional[tuple[str, ...]]], ...] = ((SCALE, None), ("paper", ("multi-path-maze",)))
-"""What ``goalgan canonical`` recomputes, in order: every stale run of the quick-scale archive, then
+"""What ``goalgan grid canonical`` recomputes, in order: every stale run of the quick-scale archive, then
 the paper-budget multi-path maze runs (supp. Fig. 12). The paper-budget Ant runs are recomputed at
 the end of the Ant queue (``ant_queue``), by the core that holds it."""
 
@@ -182,7 +186,7 @@ def status(results: str | Path) -> list[dict]:
 
 def advance(results: str | Path, jobs: int = 1, threads: int = 1, deadline: Optional[float] = None,
             log: Callable[[str], None] = print, progress: bool = True) -> list[sweep.SweepReport]:
-    """``goalgan canonical``: ``recompute`` each part of ``PARTS`` in turn until ``deadline``
+    """``goalgan grid canonical``: ``recompute`` each part of ``PARTS`` in turn until ``deadline``
     (``jobs`` is the queues' common argument: a run is promoted the moment it finishes, so they go
     one at a time)."""
     reports: list[sweep.SweepReport] = []

@@ -42,7 +42,7 @@ FIGURES: dict[str, str] = {
 """Notebook name -> the paper figure it regenerates (``beyond*``: a comparison the paper does not make)."""
 
 GRID_FIGURES = ("beyond01_teachers",)
-"""Figures drawn from a grid too long for ``make figures`` to compute (``make teacher-grid``
+"""Figures drawn from a grid too long for ``make figures`` to compute (``make grid NAME=teacher-grid``
 advances it): above the smoke scale they draw the grid's finished runs and name the others."""
 
 SCALES = ("smoke", "quick", "paper")
@@ -73,10 +73,10 @@ ANT_METHODS_AT: dict[str, tuple[str, ...]] = {
     "paper": ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "gan-fit-all", "oracle"),
 }
 """The methods fig02 draws at each scale. At ``paper`` every method of the figure that the
-paper-budget queue has reached, as far as it got (``goalgan ant-queue``, docs/ant.md; drawn with
+paper-budget queue has reached, as far as it got (``goalgan grid ant-queue``, docs/ant.md; drawn with
 ``unfinished``; ``ant_missing`` names the rest). At ``quick`` the methods whose quick-scale Ant
 runs the archive holds for both seeds of each task the figure draws them on (SAGG-RIAC: the Ant
-Maze), which is every method of the figure: the runs of ``goalgan ant-quick-grid`` are all
+Maze), which is every method of the figure: the runs of ``goalgan grid ant-quick-grid`` are all
 committed, so that ``make figures`` computes none."""
 
 

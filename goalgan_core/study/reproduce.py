@@ -44,9 +44,9 @@ class Verdict(NamedTuple):
     def how_to_recompute(self) -> str:
         """Where a stored run's own numerics can be had again: a native run only on the CPU kind it
         recorded, with the pin off; a run of an earlier pin by recomputing it under today's
-        (``goalgan canonical`` for the archive's runs)."""
+        (``goalgan grid canonical`` for the archive's runs)."""
         if (self.stored_numerics or {}).get("mode") == "pinned":
-            return "recompute it under today's pin to replace it (goalgan canonical for the archive's runs)"
+            return "recompute it under today's pin to replace it (goalgan grid canonical for the archive's runs)"
         kind = (self.stored_machine or {}).get("cpu_kind") or (self.stored_machine or {}).get("cpu") or "its CPU"
         return f"its bits come back only with GOALGAN_NUMERICS=native on the CPU kind it recorded ({kind})"
 

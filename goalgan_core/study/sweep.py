@@ -141,7 +141,7 @@ def run_sweep(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pat
 def advance(steps: Sequence[Step], scale: str, profile: str, results: str | Path, jobs: int = 1, threads: int = 1,
             deadline: Optional[float] = None, log: Callable[[str], None] = print,
             progress: bool = True) -> list[SweepReport]:
-    """Advance a fixed list of runs (``goalgan ant-queue``, ``ant-quick-grid``, ``teacher-grid``):
+    """Advance a fixed list of runs (``goalgan grid NAME``):
     each step's unfinished runs through ``run_sweep`` (``jobs`` at a time, ``threads`` each), in
     order, until ``deadline`` (a ``time.time()`` value): no outer iteration is started that would
     end after it. A step the deadline stops, or one with a failed run, is the last one started, so

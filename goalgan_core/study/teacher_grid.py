@@ -1,4 +1,4 @@
-"""The runs of the beyond-the-paper comparison (``goalgan teacher-grid``, docs/results.md): every
+"""The runs of the beyond-the-paper comparison (``goalgan grid teacher-grid``, docs/results.md): every
 later teacher (``methods.BEYOND_METHODS``) and the two methods each is compared with, Goal GAN and
 uniform sampling, on the point-mass tasks of the paper, 5 seeds, at the scale and profile of the
 archive's runs of those tasks (``quick``, ``code``: the U-maze's 60 outer iterations, the paper's
@@ -49,7 +49,7 @@ def specs(scale: str = SCALE, seeds: Optional[Sequence[int]] = None) -> list[Run
 
 def status(results: str | Path) -> list[dict]:
     """Each run of the grid with its iterations done and total, in grid order."""
-    return [{"run": str(run_path(results, SCALE, PROFILE, spec).relative_to(Path(results))),
+    return [{"run": str(run_path(results, SCALE, PROFILE, spec).relative_to(Path(results))), "spec": spec,
              **standing(results, spec, SCALE, PROFILE)} for spec in specs()]
 
 
