@@ -22,14 +22,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
-from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, global_seed
-
-REPS = 2000
-"""Bootstrap resamples (rliable's default is 50 000; 2000 keeps a notebook's cell in seconds and
-the intervals' ends stable to about 0.005 on coverage)."""
-
-SEED = 0
-"""The bootstrap's seed (``stats.global_seed``), so that every interval is reproducible."""
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, SEED, global_seed
 
 AGGREGATES = ("IQM", "mean", "median", "optimality gap")
 

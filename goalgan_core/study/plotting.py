@@ -16,7 +16,7 @@ import pandas as pd  # noqa: E402
 from typing import Sequence  # noqa: E402
 
 from goalgan_core.methods import METHOD_SPECS, METHODS_BY_NAME, USER_METHODS, is_plugin, method_spec  # noqa: E402
-from goalgan_core.study.stats import mean_and_band  # noqa: E402
+from goalgan_core.study.stats import BOOTSTRAP, mean_and_band  # noqa: E402
 
 METHOD_COLOURS = {spec.name: spec.colour for spec in METHOD_SPECS}
 """One colour per method, the paper's where it has one (``goalgan_core.methods``)."""
@@ -24,8 +24,7 @@ METHOD_LABELS = {spec.name: spec.legend for spec in METHOD_SPECS}
 """Legend names of the paper's figures."""
 METHOD_ORDER = [spec.name for spec in METHOD_SPECS]
 """Legend order: Goal GAN first, then its variants, the baselines, the oracle last (as the paper's legends)."""
-CI_METHOD = ("mean over seeds; band: with 5 or more seeds the 95% percentile bootstrap over seeds (2000 resamples, "
-             "random_state=0), with 2-4 seeds their range (min to max)")
+CI_METHOD = f"mean over seeds; band: with 5 or more seeds the {BOOTSTRAP} over seeds, with 2-4 seeds their range (min to max)"
 
 
 def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:

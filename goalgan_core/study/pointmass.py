@@ -17,6 +17,7 @@ from goalgan_core.results import RunStore
 from goalgan_core.study.figure_files import save
 from goalgan_core.study.grid import RunSpec
 from goalgan_core.study.results_tree import run_path, run_paths
+from goalgan_core.study.stats import BOOTSTRAP
 from goalgan_core.study.sweep import run_sweep
 
 NDIM_DIMS = (2, 3, 4, 5, 6)
@@ -137,8 +138,7 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
         rows = table[table["profile"] == profile].sort_values(["task", "method"])
         lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
                  "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
-                 "on the 95% percentile bootstrap interval (2000 resamples, random_state=0), with 2-4 seeds "
-                 "their range.", "",
+                 f"on the {BOOTSTRAP} interval, with 2-4 seeds their range.", "",
                  "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
         lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
                   for _, r in rows.iterrows()]

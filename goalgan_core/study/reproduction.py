@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, mean_and_interval
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, mean_and_interval
 
 def paper_targets() -> pd.DataFrame:
     """The acceptance table as a DataFrame (one row per check and dimension)."""
@@ -323,7 +323,7 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
     lines = [f"# Reproduction report ({scale} scale)", "",
              "Generated from the runs in the results tree. Paper numbers: `goalgan_core/data/paper_targets.csv` "
              "(read off the paper's figures, see its `source` column). Ours: mean over seeds [95% percentile "
-             "bootstrap CI, 2000 resamples, from 5 seeds on; 2-4 seeds: their range; one seed: its value] at the "
+             f"bootstrap CI, {REPS} resamples, from 5 seeds on; 2-4 seeds: their range; one seed: its value] at the "
              "paper's iteration, or at the last "
              f"iteration the runs reached (marked). 'last {LAST}' = the mean over seeds of each seed's mean "
              f"coverage over its last {LAST} iterations up to that one, from ten evaluations' test rollouts "

@@ -36,8 +36,19 @@ def global_seed(seed: int) -> Iterator[None]:
         np.random.set_state(state)
 
 
-def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = 2000, ci: float = 0.95,
-                 random_state: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+REPS = 2000
+"""Bootstrap resamples of every interval of the study (rliable's default is 50 000; 2000 keeps a
+notebook's cell in seconds and the intervals' ends stable to about 0.005 on coverage)."""
+
+SEED = 0
+"""The bootstrap's seed (``global_seed``), so that every interval is reproducible."""
+
+BOOTSTRAP = f"95% percentile bootstrap, {REPS} resamples, random_state={SEED}"
+"""How the reports and figures name the intervals."""
+
+
+def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = REPS, ci: float = 0.95,
+                 random_state: int = SEED) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Point estimate and (lower, upper) percentile-bootstrap interval per column.
 
     ``scores`` is (runs x points); each column's runs are resampled. With one run the interval
