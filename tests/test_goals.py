@@ -151,3 +151,10 @@ def test_rmsprop_accumulators_started_at_one_take_tf1_sized_first_steps():
         # square_avg = 0.9 init + 0.1 g^2; step = lr g / (sqrt(square_avg) + eps)
         expected = 1e-3 * 0.5 / (np.sqrt(0.9 * init + 0.1 * 0.25) + 1e-10)
         assert step == pytest.approx(expected, rel=1e-5)
+
+
+def test_every_fit_all_rule_has_its_training_set_and_replay_rule():
+    from goalgan_core.config import FIT_ALL_RULES
+    from goalgan_core.goals.goal_gan import REPLAY_GOALS, TRAINING_SETS
+
+    assert set(TRAINING_SETS) == set(REPLAY_GOALS) == set(FIT_ALL_RULES)

@@ -39,7 +39,7 @@ import mujoco  # noqa: E402
 import mujoco.batch  # noqa: E402
 import numpy as np  # noqa: E402
 
-from goalgan_core.envs.base import GoalTask  # noqa: E402
+from goalgan_core.envs.base import FeasibleSet, GoalTask  # noqa: E402
 from goalgan_core.envs.maze import Maze  # noqa: E402
 from goalgan_core.threads import run_threads  # noqa: E402
 
@@ -209,6 +209,7 @@ class AntTask(GoalTask):
         self.goal_dim, self.action_dim = 2, len(MOTOR_ORDER)
         self.goal_low = np.asarray(goal_low, dtype=np.float64)
         self.goal_high = np.asarray(goal_high, dtype=np.float64)
+        self.feasible = FeasibleSet(maze) if maze is not None else FeasibleSet(None, self.goal_low, self.goal_high)
         self.epsilon, self.horizon, self.eval_horizon = float(epsilon), int(horizon), int(eval_horizon)
         self.obs_extras = obs_extras
         self.eval_grid, self.eval_cell_resolution = eval_grid, eval_cell_resolution
@@ -302,10 +303,7 @@ class AntTask(GoalTask):
 
     # ------------------------------------------------------------------ goal space
     def is_feasible(self, goals: np.ndarray) -> np.ndarray:
-        goals = np.asarray(goals, dtype=np.float64)
-        if self.maze is not None:
-            return self.maze.is_free(goals)
-        return np.all((goals >= self.goal_low) & (goals <= self.goal_high), axis=-1)
+        return self.feasible.contains(goals)
 
     def test_goals(self) -> np.ndarray:
         if self.maze is not None:
@@ -315,9 +313,7 @@ class AntTask(GoalTask):
         return np.stack([gx.ravel(), gy.ravel()], axis=1)
 
     def sample_feasible(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        if self.maze is None:
-            return rng.uniform(self.goal_low, self.goal_high, size=(n, 2))
-        return self.maze.sample_free(n, rng)
+        return self.feasible.sample(n, rng)
 
 
 def render(task: AntTask, state: np.ndarray | None = None, goal: np.ndarray | None = None, size: int = 480,

@@ -13,6 +13,30 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 
+class FeasibleSet:
+    """Where goals are feasible: a maze's free cells, or a box (the point mass's feasible box, the
+    Free Ant's goal box). The point-mass and Ant tasks both ask it, so the rule exists once."""
+
+    def __init__(self, maze=None, low: np.ndarray | None = None, high: np.ndarray | None = None) -> None:
+        if (maze is None) == (low is None or high is None):
+            raise ValueError("give exactly one of a maze or a box (low, high)")
+        self.maze = maze
+        self.low = None if low is None else np.asarray(low, dtype=np.float64)
+        self.high = None if high is None else np.asarray(high, dtype=np.float64)
+
+    def contains(self, goals: np.ndarray) -> np.ndarray:
+        goals = np.asarray(goals, dtype=np.float64)
+        if self.maze is not None:
+            return self.maze.is_free(goals)
+        return np.all((goals >= self.low) & (goals <= self.high), axis=-1)
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Goals uniform over the set."""
+        if self.maze is not None:
+            return self.maze.sample_free(n, rng)
+        return rng.uniform(self.low, self.high, size=(n, len(self.low)))
+
+
 class GoalTask(ABC):
     """Batched goal-conditioned task; arrays have the episode batch as their first axis."""
 

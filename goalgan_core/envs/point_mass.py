@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from goalgan_core.envs.base import GoalTask
+from goalgan_core.envs.base import FeasibleSet, GoalTask
 from goalgan_core.envs.maze import Maze
 
 DT = 0.02
@@ -68,6 +68,7 @@ class PointMassTask(GoalTask):
         self.maze = maze
         self.feasible_low = None if feasible_low is None else np.asarray(feasible_low, dtype=np.float64)
         self.feasible_high = None if feasible_high is None else np.asarray(feasible_high, dtype=np.float64)
+        self.feasible = FeasibleSet(maze, self.feasible_low, self.feasible_high)
         self.start = np.zeros(dim) if start is None else np.asarray(start, dtype=np.float64)
         self.eval_cell_resolution = eval_cell_resolution
         self.eval_n_goals = eval_n_goals
@@ -121,10 +122,7 @@ class PointMassTask(GoalTask):
 
     # ------------------------------------------------------------------ goal space
     def is_feasible(self, goals: np.ndarray) -> np.ndarray:
-        goals = np.asarray(goals, dtype=np.float64)
-        if self.maze is not None:
-            return self.maze.is_free(goals)
-        return np.all((goals >= self.feasible_low) & (goals <= self.feasible_high), axis=-1)
+        return self.feasible.contains(goals)
 
     def test_goals(self) -> np.ndarray:
         if self.maze is not None:
@@ -134,6 +132,4 @@ class PointMassTask(GoalTask):
 
     def sample_feasible(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Goals uniform over the feasible set (a maze's free cells, or the feasible box)."""
-        if self.maze is None:
-            return rng.uniform(self.feasible_low, self.feasible_high, size=(n, self.dim))
-        return self.maze.sample_free(n, rng)
+        return self.feasible.sample(n, rng)

@@ -127,7 +127,51 @@ def _start_accumulators(opt: RMSprop, value: float) -> None:
             opt.state[p] = {"step": torch.tensor(0.0), "square_avg": torch.full_like(p, value)}
 
 
-LABEL_RULES = ("goid", "all", "progress")
+def _goid_labels(generator: "GoalGANGenerator", outcomes: GoalOutcomes, rng: np.random.Generator):
+    """Goal GAN: the labelled goals, y_g = GOID from the loop's labels."""
+    lab = outcomes.labelled
+    return outcomes.goals[lab], outcomes.goid[lab].astype(np.float64)
+
+
+def _all_labels(generator: "GoalGANGenerator", outcomes: GoalOutcomes, rng: np.random.Generator):
+    """GAN fit all: every attempted goal, labelled 1."""
+    tried = outcomes.attempts > 0
+    return outcomes.goals[tried], np.ones(int(tried.sum()))
+
+
+def _progress_labels(generator: "GoalGANGenerator", outcomes: GoalOutcomes, rng: np.random.Generator):
+    """Goal GAN progress: y_g = 1 where the success estimate moved by the threshold over the update."""
+    cfg = generator.cfg
+    after = generator.context.success_rates(outcomes.goals, cfg.progress_rollouts, rng)
+    y = progress_labels(generator._before, after, cfg.progress_threshold)
+    generator._snapshot = {"success_before": generator._before, "success_after": after, "label": y}
+    return outcomes.goals, y.astype(np.float64)
+
+
+LABEL_RULES = {"goid": _goid_labels, "all": _all_labels, "progress": _progress_labels}
+"""``label_rule`` -> (goals the GAN trains on, their labels y_g), from an iteration's outcomes."""
+
+
+def _visited_set(generator: "GoalGANGenerator", outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator):
+    n = min(len(outcomes.goals), len(visited))
+    return visited[np.sort(rng.choice(len(visited), size=n, replace=False))], np.ones(n)
+
+
+def _labelled_set(generator: "GoalGANGenerator", outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator):
+    return generator.labels(outcomes, rng)
+
+
+TRAINING_SETS = {"attempted": _labelled_set, "attempted-goid-replay": _labelled_set, "visited": _visited_set}
+"""GAN fit all's ``goals.fit_all_rule`` -> what the GAN fits: the attempted goals, or states the
+policy visited (every other label rule: the labelled goals)."""
+
+REPLAY_GOALS = {
+    "attempted": lambda outcomes, goals, y: goals[y > 0],
+    "attempted-goid-replay": lambda outcomes, goals, y: outcomes.goals[outcomes.goid],  # goid is False where unlabelled
+    "visited": lambda outcomes, goals, y: goals[y > 0],
+}
+"""``goals.fit_all_rule`` -> the goals that enter the replay (every other label rule: those with
+y_g = 1, as ``attempted``)."""
 
 
 class GoalGANGenerator(GoalGenerator):
@@ -172,34 +216,17 @@ class GoalGANGenerator(GoalGenerator):
 
     def labels(self, outcomes: GoalOutcomes, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(goals the GAN trains on, their labels y_g) under this generator's label rule."""
-        if self.label_rule == "goid":
-            lab = outcomes.labelled
-            return outcomes.goals[lab], outcomes.goid[lab].astype(np.float64)
-        if self.label_rule == "all":
-            tried = outcomes.attempts > 0
-            return outcomes.goals[tried], np.ones(int(tried.sum()))
-        after = self.context.success_rates(outcomes.goals, self.cfg.progress_rollouts, rng)
-        y = progress_labels(self._before, after, self.cfg.progress_threshold)
-        self._snapshot = {"success_before": self._before, "success_after": after, "label": y}
-        return outcomes.goals, y.astype(np.float64)
+        return LABEL_RULES[self.label_rule](self, outcomes, rng)
 
     def update(self, outcomes: GoalOutcomes, visited: np.ndarray, rng: np.random.Generator) -> dict[str, float]:
         logs: dict[str, float] = {}
-        rule = self.cfg.fit_all_rule if self.label_rule == "all" else None
-        if rule == "visited":
-            n = min(len(outcomes.goals), len(visited))
-            goals = visited[np.sort(rng.choice(len(visited), size=n, replace=False))]
-            y = np.ones(n)
-        else:
-            goals, y = self.labels(outcomes, rng)
+        rule = self.cfg.fit_all_rule if self.label_rule == "all" else "attempted"
+        goals, y = TRAINING_SETS[rule](self, outcomes, visited, rng)
         if len(goals):
             d, g = self.gan.train(goals, y, self.cfg.gan_iterations, rng)
             logs.update({"goals/d_loss": d, "goals/g_loss": g})
         logs["goals/frac_positive"] = float(y.mean()) if len(y) else float("nan")
-        if rule == "attempted-goid-replay":
-            logs["goals/replay_added"] = self.replay.add(outcomes.goals[outcomes.goid])  # goid is False where unlabelled
-        else:
-            logs["goals/replay_added"] = self.replay.add(goals[y > 0])
+        logs["goals/replay_added"] = self.replay.add(REPLAY_GOALS[rule](outcomes, goals, y))
         if self.cfg.replay_on_policy and len(visited):
             pick = rng.choice(len(visited), size=min(self.cfg.replay_on_policy, len(visited)), replace=False)
             logs["goals/replay_added"] += self.replay.add(visited[np.sort(pick)])
