@@ -192,3 +192,14 @@ def test_the_teacher_grid_command_prints_its_standing_and_past_its_deadline_star
     assert main(["grid", "teacher-grid", "--out", str(tmp_path), "--status"]) == 0
     assert "quick/code/point-maze/alp-gmm/seed_0" in capsys.readouterr().out
     assert main(["grid", "teacher-grid", "--out", str(tmp_path), "--jobs", "0"]) == 2
+
+
+def test_the_teachers_ant_grid_runs_every_teacher_and_both_baselines_on_the_ant_maze_seed_major(tmp_path):
+    from goalgan_core.study.grids import grid
+
+    rows = grid("teacher-ant-grid").status(tmp_path)
+    runs = [r["run"].split("/") for r in rows]
+    assert {t for t, _, _ in runs} == {"ant-maze"} and {r["total"] for r in rows} == {40}  # the quick Ant scale
+    assert {m for _, m, _ in runs} == {*BEYOND_METHODS, "goal-gan", "uniform"}
+    seeds = [int(s.split("_")[1]) for _, _, s in runs]
+    assert seeds == sorted(seeds) and set(seeds) == {0, 1, 2}  # seed-major: whole seeds first
