@@ -267,3 +267,18 @@ def test_fig02_sidecar_names_each_task_s_methods_that_have_no_run_drawn():
     everything = pd.DataFrame(drawn + [("free-ant", m) for m in ("uniform-l2", "self-play", "gan-fit-all", "oracle")]
                               + [("ant-maze", "gan-fit-all")], columns=["env", "method"])
     assert figures.ant_missing("paper", everything) == "none: every method of the figure is drawn"
+
+
+def test_goalgan_figures_writes_where_it_is_told_and_refuses_before_writing_anything(tmp_path, monkeypatch):
+    from goalgan_core.errors import ConfigError
+    from goalgan_core.study import figures
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("GOALGAN_FIGURES", "figs")  # what the notebooks read too
+    assert figures.output_dir("quick") == tmp_path / "figs"  # relative: from the working directory
+    assert figures.output_dir("quick", "elsewhere") == tmp_path / "elsewhere"
+    monkeypatch.delenv("GOALGAN_FIGURES")
+    assert figures.output_dir("smoke") == figures.repo_root() / "paper_figures" / "smoke"
+    with pytest.raises(ConfigError, match="is missing; run goalgan figures from a goalgan checkout"):
+        figures.run_figures("smoke", notebook_dir=tmp_path / "no-notebooks", figure_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()

@@ -275,8 +275,12 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
         raise ConfigError(f"--only {unknown[0]!r} is not a figure; choose from {', '.join(FIGURES)}")
     default_seeds(scale)
     notebook_dir = Path(notebook_dir) if notebook_dir else repo_root() / "notebooks"
+    for name in names:  # before anything is written
+        if not (notebook_dir / f"{name}.ipynb").exists():
+            raise ConfigError(f"notebook {notebook_dir / f'{name}.ipynb'} is missing; run goalgan figures from a "
+                              "goalgan checkout")
     results_dir = Path(results_dir).resolve()
-    figure_dir = Path(figure_dir if figure_dir is not None else repo_root() / default_figure_dir(scale)).resolve()
+    figure_dir = output_dir(scale, figure_dir)
     figure_dir.mkdir(parents=True, exist_ok=True)
     failures = []
     parameters = {"scale": scale, "results_dir": str(display_path(results_dir)),
@@ -285,8 +289,6 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
     for name in names:
         given = notebook_parameters(name, scale, parameters)
         source = notebook_dir / f"{name}.ipynb"
-        if not source.exists():
-            raise ConfigError(f"notebook {source} is missing; run goalgan figures from a goalgan checkout")
         executed = figure_dir / f"{name}.ipynb"
         start = time.perf_counter()
         try:
@@ -302,6 +304,14 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
             settle_executed(executed)
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+def output_dir(scale: str, figure_dir: str | Path | None = None) -> Path:
+    """Where ``goalgan figures`` writes: ``figure_dir``, else $GOALGAN_FIGURES (the notebooks read
+    the same), else the checkout's ``default_figure_dir``; a relative path is taken from the working
+    directory."""
+    chosen = figure_dir if figure_dir is not None else os.environ.get("GOALGAN_FIGURES")
+    return Path(chosen).resolve() if chosen else (repo_root() / default_figure_dir(scale)).resolve()
 
 
 def notebook_parameters(name: str, scale: str, parameters: dict) -> dict:
