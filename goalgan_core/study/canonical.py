@@ -28,7 +28,7 @@ from typing import Callable, Optional, Sequence
 from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
 from goalgan_core.goals import sections_unread
-from goalgan_core.methods import BEYOND_METHODS
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, config_of, run_name
@@ -67,7 +67,8 @@ def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str =
     today = config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile)).to_dict()
     stored = store.read_config(manifest).to_dict()
     for section in sections_unread(spec.method):  # e.g. a teacher default changes no Goal GAN run
-        stored.pop(section, None), today.pop(section, None)
+        stored.pop(section, None)
+        today.pop(section, None)
     return stored != today
 
 
@@ -89,7 +90,7 @@ def _group(spec: RunSpec) -> int:
         return 3
     if spec.method in ("goal-gan", "uniform"):
         return 0
-    return 2 if spec.method in BEYOND_METHODS else 1
+    return 2 if spec.method in (*BEYOND_METHODS, *BEYOND_VARIANTS) else 1
 
 
 def _stored_seconds(run_dir: Path) -> float:
