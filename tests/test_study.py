@@ -38,6 +38,11 @@ def test_goal_snapshot_figure_from_a_real_run(tmp_path):
     names = {p.name for p in paths}
     assert {"coverage_point_maze.png", "goals_coverage_point_maze.png"} <= names
     assert (tmp_path / "figs" / "goals_coverage_point_maze.json").exists()
+    import json
+
+    for name in ("coverage_point_maze", "goals_coverage_point_maze"):  # the notebooks' sidecar schema
+        meta = json.loads((tmp_path / "figs" / f"{name}.json").read_text())
+        assert meta["figure"] == name and meta["what"] and {"scale", "profile", "seeds", "runs"} <= set(meta)
 
 
 @pytest.mark.slow

@@ -89,7 +89,7 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
         return []
     iterations = snapshot_iterations(last)
     fig = goal_snapshot_grid(goal_snapshots(store, iterations), f"Goal GAN on the {env} (seed {seed}, {scale} scale, {profile} profile)")
-    sidecar = {"figure": "training goals (green high reward, blue GOID, red low reward, grey < 2 attempts) "
+    sidecar = {"what": "training goals (green high reward, blue GOID, red low reward, grey < 2 attempts) "
                "and per-goal success (jet 0-1, 3 rollouts each)", "scale": scale, "profile": profile,
                "seeds": [seed], "iterations": iterations, "runs": [str(store.dir)]}
     paths = save(fig, f"goals_coverage_{env.replace('-', '_')}", figures, sidecar)
@@ -147,6 +147,6 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
 
 
 def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:
-    return {"figure": what, "scale": scale, "profile": profile, "statistic": ci,
+    return {"what": what, "scale": scale, "profile": profile, "statistic": ci,
             "seeds": sorted(int(s) for s in frame["seed"].unique()),
             "runs": run_paths(frame, results, scale, profile), "outer_iterations": int(frame["outer_iteration"].max())}
