@@ -102,8 +102,12 @@ def test_the_readme_command_gives_the_shipped_runs_numbers(tmp_path, env, method
     shipped run's metrics, time columns aside (one point-mass and one Ant run of the archive,
     their first outer iterations)."""
     from goalgan_core.cli import main
+    from goalgan_core.study.figures import repo_root
     from goalgan_core.study.reproduce import compare_metrics
 
+    held = json.loads((repo_root() / "results" / "reference" / "held_on.json").read_text())["cpu_kinds"]
+    if numerics.cpu_kind() not in held:  # as the reference runs' test: a kind the pin is not known to hold on
+        pytest.skip(f"CPU kind {numerics.cpu_kind()!r} not in held_on.json: check the reference runs first")
     shipped = _shipped(env, method, seed)
     assert not canonical.stale(shipped, RunSpec(env, method, seed))  # recomputed under today's pin and routes
     out = tmp_path / "run"
