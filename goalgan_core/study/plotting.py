@@ -24,7 +24,7 @@ METHOD_LABELS = {spec.name: spec.legend for spec in METHOD_SPECS}
 """Legend names of the paper's figures."""
 METHOD_ORDER = [spec.name for spec in METHOD_SPECS]
 """Legend order: Goal GAN first, then its variants, the baselines, the oracle last (as the paper's legends)."""
-CI_METHOD = f"mean over seeds; band: with 5 or more seeds the {BOOTSTRAP} over seeds, with 2-4 seeds their range (min to max)"
+CI_METHOD = f"mean over seeds; band: with 5 or more seeds a bootstrap over seeds ({BOOTSTRAP}), with 2-4 seeds their range (min to max)"
 
 
 def _pivot(df: pd.DataFrame, column: str, index: str) -> np.ndarray:

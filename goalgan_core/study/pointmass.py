@@ -138,7 +138,7 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
         rows = table[table["profile"] == profile].sort_values(["task", "method"])
         lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
                  "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
-                 f"on the {BOOTSTRAP} interval, with 2-4 seeds their range.", "",
+                 f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range.", "",
                  "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
         lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
                   for _, r in rows.iterrows()]
