@@ -105,3 +105,9 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
     monkeypatch.setattr(figure_files, "git_revision", lambda: "a-third-revision")
     figures.save(fig, "f", tmp_path, {"what": "another curve"})
     assert json.loads((tmp_path / "f.json").read_text())["git_revision"] == "a-third-revision"
+    # a sidecar recorded from an uncommitted tree gives way to a committed revision, image unchanged
+    monkeypatch.setattr(figure_files, "git_revision", lambda: "a-third-revision-dirty")
+    figures.save(fig, "f", tmp_path, {"what": "a dirty record"})
+    monkeypatch.setattr(figure_files, "git_revision", lambda: "a-clean-revision")
+    figures.save(fig, "f", tmp_path, {"what": "a dirty record"})
+    assert json.loads((tmp_path / "f.json").read_text())["git_revision"] == "a-clean-revision"

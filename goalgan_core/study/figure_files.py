@@ -18,8 +18,8 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
 
     Reproducibly: no creation date in the PDF, and a file whose content is unchanged is not
     rewritten; when neither image changed, a sidecar that differs only in its git revision keeps
-    the old one. So re-plotting unchanged runs leaves ``git status`` clean, and a redrawn figure
-    names the revision that drew it."""
+    the old one, unless that one names an uncommitted tree (``-dirty``). So re-plotting unchanged
+    runs leaves ``git status`` clean, and a redrawn figure names the revision that drew it."""
     figure_dir = Path(figure_dir)
     figure_dir.mkdir(parents=True, exist_ok=True)
     paths, redrawn = [], False
@@ -40,6 +40,7 @@ def save(fig, name: str, figure_dir: str | Path, sidecar: dict) -> list[Path]:
         old = json.loads(path.read_text())
     except (FileNotFoundError, json.JSONDecodeError):
         old = None
-    if redrawn or old is None or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
+    stale = old is None or str(old.get("git_revision", "")).endswith("-dirty")  # drawn from an uncommitted tree
+    if redrawn or stale or {**old, "git_revision": None} != {**json.loads(text), "git_revision": None}:
         atomic_write_bytes(path, text.encode())
     return paths + [path]
