@@ -56,6 +56,25 @@ BEYOND_VARIANTS = tuple(spec.name for spec in METHOD_SPECS if spec.group == "bey
 """The informed variants of those teachers: their random share drawn from the achieved goals."""
 
 
+SECTIONS_READ: dict[str, tuple[str, ...]] = {
+    "teacher": BEYOND_METHODS + BEYOND_VARIANTS,
+    "sagg": ("sagg-riac",),
+    "selfplay": ("self-play",),
+    "oracle": ("oracle",),
+}
+"""The config sections only some built-in methods read (their generators: ``goals.GENERATORS``);
+every other section every run reads. A default changed in one of these changes no run of the
+other methods, so neither a resume (``RunStore.create``) nor the canonical recompute holds it
+against them; a user's method may read any section."""
+
+
+def sections_unread(method: str) -> tuple[str, ...]:
+    """The config sections a built-in method's run never reads (none for a user's method)."""
+    if method not in METHODS_BY_NAME:
+        return ()
+    return tuple(section for section, readers in SECTIONS_READ.items() if method not in readers)
+
+
 USER_METHODS: dict[str, MethodSpec] = {}
 """Methods registered in this process (``goalgan_core.register_method``; group ``user``)."""
 

@@ -40,6 +40,7 @@ import pandas as pd
 from goalgan_core import numerics
 from goalgan_core.config import ExperimentConfig, with_stored_route, without_route
 from goalgan_core.errors import ConfigError, ResultsError
+from goalgan_core.methods import sections_unread
 
 BOOKKEEPING_FILES = ("run.log", "error.txt", "budget.json")
 """Files a sweep keeps in a run directory next to the results (the run's log, the traceback of a
@@ -155,6 +156,14 @@ def write_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
                 np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
 
 
+def _comparable(config: dict) -> dict:
+    """A config as a resume compares it: without the route keys and the sections its method never reads."""
+    out = without_route(config)
+    for section in sections_unread(str(config.get("run", {}).get("method", ""))):
+        out.pop(section, None)
+    return out
+
+
 class RunStore:
     """Reads and writes one run directory."""
 
@@ -167,8 +176,10 @@ class RunStore:
         """Prepare the directory. Returns (config to use, resuming?).
 
         A new run needs an empty or absent directory; ``resume`` needs a run of the same config
-        but for the route keys (``config.ROUTE_KEYS``), and the stored one is used, so that
-        nothing can drift and a run keeps the route it started with. ``task_object`` names a task passed
+        but for the route keys (``config.ROUTE_KEYS``) and the sections its method never reads
+        (``methods.sections_unread``: a teacher default changed since does not stop a Goal GAN
+        run), and the stored one is used, so that nothing can drift and a run keeps the route it
+        started with. ``task_object`` names a task passed
         to ``run_experiment`` as an object (its name and class), stored and checked likewise.
         """
         config_path = self.dir / "config.json"
@@ -184,8 +195,8 @@ class RunStore:
                 raise ResultsError(f"{self.dir} holds a run of env {stored.env.name!r}, not {cfg.env.name!r}; "
                                    "resume with the same task or use another --out")
             kept, given = stored.to_dict(), cfg.to_dict()
-            if without_route(kept) != without_route(given):
-                diff = _first_difference(without_route(kept), without_route(given))
+            if _comparable(kept) != _comparable(given):
+                diff = _first_difference(_comparable(kept), _comparable(given))
                 raise ResultsError(f"{self.dir} holds a run with a different config ({diff}); "
                                    "resume with the same arguments or use another --out")
             if kept != given:  # a route key: the run goes on as it started

@@ -154,3 +154,26 @@ def test_a_config_stored_before_a_route_key_existed_reads_as_the_route_it_was_co
     err = capsys.readouterr().err
     assert ("resumes with its own route (trpo.forward: stored 'torch', given 'numpy'; "
             "trpo.products: stored 'torch', given 'numpy')") in err
+
+
+def test_a_resume_ignores_a_section_its_method_never_reads_and_not_one_it_does(tmp_path):
+    """A teacher default changed between two stretches of a Goal GAN or uniform run does not stop
+    it (its generator never reads the teacher section); for a teacher it does."""
+    import json
+
+    import goalgan_core
+    from goalgan_core.errors import ResultsError
+
+    for method, refused in (("uniform", False), ("covar-gmm", True)):
+        cfg = goalgan_core.build_config("point-nd", method, dim=2, scale="smoke", profile="code")
+        out = tmp_path / method
+        goalgan_core.run_experiment(cfg, out, until_iteration=1)
+        manifest = json.loads((out / "config.json").read_text())
+        manifest["config"]["teacher"]["covar_components"] = [5, 6, 7]  # as stored under an older default
+        (out / "config.json").write_text(json.dumps(manifest))
+        if refused:
+            with pytest.raises(ResultsError, match="teacher.covar_components"):
+                RunStore(out).create(cfg, resume=True)
+        else:
+            kept, _ = RunStore(out).create(cfg, resume=True)
+            assert kept.teacher.covar_components == (5, 6, 7)  # the run goes on with its own record

@@ -92,6 +92,7 @@ def test_saving_an_unchanged_figure_again_changes_no_file(tmp_path, monkeypatch)
         ax.plot([0, 1, 2], [0.1, 0.5, 0.4])
         return fig
 
+    monkeypatch.setattr(figure_files, "git_revision", lambda: "a-revision")  # a committed tree's (not -dirty)
     figures.save(draw(), "f", tmp_path, {"what": "a curve"})
     before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.iterdir()}
     time.sleep(1.1)  # a PDF creation date would differ now

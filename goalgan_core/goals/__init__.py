@@ -42,7 +42,6 @@ def _teacher(cls: Callable[..., GoalGenerator]) -> Callable[[ExperimentConfig, G
         n = cfg.teacher.n_goals or cfg.goals.n_new_goals + cfg.goals.n_old_goals
         return cls(task.goal_low, task.goal_high, n, cfg.teacher)
 
-    build.reads_teacher = True
     return build
 
 
@@ -65,24 +64,6 @@ GENERATORS: dict[str, Callable[[ExperimentConfig, GoalTask], GoalGenerator]] = {
     "riac-informed": _teacher(RiacGoals),
 }
 """What each method of ``goalgan_core.methods`` builds: ``build(cfg, task) -> GoalGenerator``."""
-
-SECTIONS_READ: dict[str, tuple[str, ...]] = {
-    "teacher": tuple(m for m, build in GENERATORS.items() if getattr(build, "reads_teacher", False)),
-    "sagg": ("sagg-riac",),
-    "selfplay": ("self-play",),
-    "oracle": ("oracle",),
-}
-"""The config sections only some built-in methods read (their generators'); every other section
-every method's run reads. So a default changed in one of these changes no run of the others
-(``study.canonical`` compares stored configs that way); a user's method may read any section."""
-
-
-def sections_unread(method: str) -> tuple[str, ...]:
-    """The config sections a built-in method's run never reads (none for a user's method)."""
-    if method not in GENERATORS:
-        return ()
-    return tuple(section for section, readers in SECTIONS_READ.items() if method not in readers)
-
 
 Factory = Callable[[ExperimentConfig, GoalTask], object]
 

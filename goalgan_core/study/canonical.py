@@ -27,8 +27,7 @@ from typing import Callable, Optional, Sequence
 
 from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
-from goalgan_core.goals import sections_unread
-from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, sections_unread
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, config_of, run_name
@@ -58,7 +57,7 @@ def overrides(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: s
 def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
     """Whether a stored run was computed otherwise than today's code computes its spec: other
     numerics than the pin of today, or another config (route keys included; its length aside,
-    ``overrides``; the sections its method never reads aside, ``goals.sections_unread``)."""
+    ``overrides``; the sections its method never reads aside, ``methods.sections_unread``)."""
     store = RunStore(run_dir)
     manifest = store.read_manifest()
     recorded = manifest.get("numerics") or {}
