@@ -232,7 +232,7 @@ def _run(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from goalgan_core.study.figures import write_reports
+    from goalgan_core.study.reports import write_reports
     from goalgan_core.study.pointmass import point_mass_figures, point_mass_specs, run_study
     from goalgan_core.study.results_tree import load_runs
 
@@ -307,7 +307,7 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _figures(args: argparse.Namespace) -> int:
-    from goalgan_core.study.figures import run_figures
+    from goalgan_core.study.notebook_runner import run_figures
 
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs} must be >= 1")

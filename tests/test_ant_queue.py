@@ -32,7 +32,7 @@ def test_the_queue_runs_the_issues_order_with_the_oracle_stopping_where_the_pape
 
 def test_the_quick_grid_runs_what_fig02_and_supp08_draw_method_by_method_with_the_oracle_last(tmp_path, capsys):
     from goalgan_core.study import ant_quick_grid
-    from goalgan_core.study.figures import ant_figure_specs, variant_ant_specs
+    from goalgan_core.study.figure_specs import ant_figure_specs, variant_ant_specs
 
     rows = ant_quick_grid.status(tmp_path)
     grid = [(r["spec"].task, r["spec"].method, r["spec"].seed) for r in rows]
@@ -48,7 +48,7 @@ def test_the_quick_grid_runs_what_fig02_and_supp08_draw_method_by_method_with_th
 
 
 def test_every_run_of_the_ant_queue_is_one_a_figure_draws_at_the_papers_budget(tmp_path):
-    from goalgan_core.study.figures import VARIANTS, ant_figure_specs
+    from goalgan_core.study.figure_specs import VARIANTS, ant_figure_specs
 
     drawn = {(s.task, s.method) for s in ant_figure_specs("paper", (0,))}
     drawn |= {(env, m) for env in ("ant-maze", "free-ant") for m in VARIANTS}  # supp. Fig. 8's

@@ -8,7 +8,9 @@ import nbformat
 import pytest
 
 from goalgan_core.cli import main
-from goalgan_core.study.figures import FIGURES, notebook_parameters, repo_root
+from goalgan_core.study.figure_specs import FIGURES
+from goalgan_core.study.figures import repo_root
+from goalgan_core.study.notebook_runner import notebook_parameters
 
 NOTEBOOKS = repo_root() / "notebooks"
 EXTRA_FIGURES = {"fig05_multipath_goals": ["supp11_multipath_gan_samples"]}
@@ -134,7 +136,7 @@ def test_partial_reports_keep_the_rows_they_have_no_runs_for(tmp_path):
     others, through the tables kept beside the reports (no markdown is parsed back)."""
     import pandas as pd
 
-    from goalgan_core.study.figures import read_table, write_reports
+    from goalgan_core.study.reports import read_table, write_reports
     from goalgan_core.study.pointmass import run_study
     from goalgan_core.study.grid import RunSpec
 
@@ -194,7 +196,7 @@ def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_pa
     uniform runs not started are left out, and the sidecar says both."""
     from goalgan_core.experiment import run_experiment
     from goalgan_core.profiles import build_config
-    from goalgan_core.study.figures import run_figures
+    from goalgan_core.study.notebook_runner import run_figures
     from goalgan_core.study.grid import RunSpec
     from goalgan_core.study.results_tree import run_path
 
@@ -241,12 +243,12 @@ def test_the_committed_executed_notebooks_are_what_their_command_writes(folder):
 def test_the_quick_ant_panels_draw_only_runs_the_archive_holds_finished():
     """fig02's and supp08's Ant runs at the quick scale are finished in the shipped archive, so
     ``make figures`` on a fresh clone computes none of them (an Ant run there costs 10-40 min)."""
-    from goalgan_core.study import figures
+    from goalgan_core.study import figure_specs
     from goalgan_core.study.budget import dry_run
 
-    seeds = figures.default_ant_seeds("quick")
-    specs = figures.ant_figure_specs("quick", seeds) + figures.variant_ant_specs("quick", seeds)
-    assert {s.method for s in specs} >= set(figures.VARIANTS)
+    specs = [s for s in figure_specs.drawn_runs("quick", ["fig02_ant_learning_curves", "supp08_variants"])
+             if s.env in figure_specs.ANT_TASKS]
+    assert {s.method for s in specs} >= set(figure_specs.VARIANTS)
     table, _ = dry_run(specs, "quick", "code", repo_root() / "results")
     assert len(table) == len(specs) and set(table["state"]) == {"done"}, table[table["state"] != "done"]
 
@@ -257,28 +259,29 @@ def test_fig02_sidecar_names_each_task_s_methods_that_have_no_run_drawn():
     (and never ask for SAGG-RIAC on Free Ant, which the paper's figure does not have)."""
     import pandas as pd
 
-    from goalgan_core.study import figures
+    from goalgan_core.study.figure_specs import absent_ant_methods
 
     drawn = [("free-ant", "goal-gan"), ("free-ant", "uniform")] + [
         ("ant-maze", m) for m in ("goal-gan", "uniform", "uniform-l2", "self-play", "sagg-riac", "oracle")]
     metrics = pd.DataFrame(drawn, columns=["env", "method"])
-    note = figures.ant_missing("paper", metrics)
-    assert note.startswith("free-ant: uniform-l2, self-play, gan-fit-all, oracle; ant-maze: gan-fit-all: "), note
+    assert absent_ant_methods(metrics) == {"free-ant": ["uniform-l2", "self-play", "gan-fit-all", "oracle"],
+                                           "ant-maze": ["gan-fit-all"]}
     everything = pd.DataFrame(drawn + [("free-ant", m) for m in ("uniform-l2", "self-play", "gan-fit-all", "oracle")]
                               + [("ant-maze", "gan-fit-all")], columns=["env", "method"])
-    assert figures.ant_missing("paper", everything) == "none: every method of the figure is drawn"
+    assert absent_ant_methods(everything) == {}
 
 
 def test_goalgan_figures_writes_where_it_is_told_and_refuses_before_writing_anything(tmp_path, monkeypatch):
     from goalgan_core.errors import ConfigError
     from goalgan_core.study import figures
+    from goalgan_core.study.notebook_runner import output_dir, run_figures
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("GOALGAN_FIGURES", "figs")  # what the notebooks read too
-    assert figures.output_dir("quick") == tmp_path / "figs"  # relative: from the working directory
-    assert figures.output_dir("quick", "elsewhere") == tmp_path / "elsewhere"
+    assert output_dir("quick") == tmp_path / "figs"  # relative: from the working directory
+    assert output_dir("quick", "elsewhere") == tmp_path / "elsewhere"
     monkeypatch.delenv("GOALGAN_FIGURES")
-    assert figures.output_dir("smoke") == figures.repo_root() / "paper_figures" / "smoke"
+    assert output_dir("smoke") == figures.repo_root() / "paper_figures" / "smoke"
     with pytest.raises(ConfigError, match="is missing; run goalgan figures from a goalgan checkout"):
-        figures.run_figures("smoke", notebook_dir=tmp_path / "no-notebooks", figure_dir=tmp_path / "out")
+        run_figures("smoke", notebook_dir=tmp_path / "no-notebooks", figure_dir=tmp_path / "out")
     assert not (tmp_path / "out").exists()

@@ -74,7 +74,7 @@ def test_a_partial_tree_updates_its_rows_and_keeps_the_others_in_the_current_col
     summary no longer writes; REPRODUCTION carries an earlier row only where it was measured."""
     import pandas as pd
 
-    from goalgan_core.study.pointmass import keep_other_rows
+    from goalgan_core.study.reports import keep_other_rows
     from goalgan_core.study.reproduction import keep_measured
 
     old = pd.DataFrame({"profile": "code", "task": ["ant-maze", "u-maze"], "method": "goal-gan",
@@ -95,7 +95,7 @@ def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_
     import numpy as np
     import pandas as pd
 
-    from goalgan_core.study.pointmass import summary_markdown, summary_table
+    from goalgan_core.study.reports import summary_markdown, summary_table
 
     seeds = {"goal-gan": (0, 1), "uniform": (0,), "oracle": (0, 1, 2, 3, 4)}
     rows = [{"task": "point-maze", "method": m, "seed": s, "outer_iteration": 3, "coverage": 0.5 + 0.1 * s,

@@ -4,7 +4,7 @@ tasks each figure draws it on (SAGG-RIAC: the Ant Maze), seeds 0 and 1, at the q
 the Ant, and what fig02 at the quick scale and supp08's Ant panels draw.
 
 The order is method-major: a method joins fig02 only once its four runs (two tasks, two seeds)
-are committed (``figures.ANT_METHODS_AT``), so each method's four come together, the methods with
+are committed (``figure_specs.ANT_METHODS_AT``), so each method's four come together, the methods with
 the fewest core-hours left first and the oracle last (its labelling rollouts make an Ant Maze
 run about two hours; docs/ant.md measures each method's outer iteration). Finished runs are
 skipped, an interrupted one resumes; each call advances the grid until its stop condition.
@@ -29,9 +29,9 @@ SEEDS = (0, 1)
 
 def specs() -> list[RunSpec]:
     """Every run of the grid, method-major: the quick-scale runs fig02 and supp08 draw
-    (``figures.ant_figure_specs``, ``figures.variant_ant_specs``) but Goal GAN's and uniform's, which
+    (``figure_specs.ant_figure_specs``, ``figure_specs.variant_ant_specs``) but Goal GAN's and uniform's, which
     the archive holds; so the grid runs nothing a figure does not draw."""
-    from goalgan_core.study.figures import ant_figure_specs, variant_ant_specs
+    from goalgan_core.study.figure_specs import ant_figure_specs, variant_ant_specs
 
     drawn = {s for s in ant_figure_specs(SCALE, SEEDS) + variant_ant_specs(SCALE, SEEDS)
              if s.method not in ("goal-gan", "uniform")}

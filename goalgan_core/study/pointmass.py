@@ -3,7 +3,7 @@
 Results tree: ``<results>/<scale>/<profile>/<task>/<method>/seed_<s>/`` (``results_tree``). Finished runs are reused,
 interrupted ones resumed, so ``make figures`` can be rerun cheaply and continues after a crash.
 Quick-look figures (``goalgan study``) land in ``study_figures/`` with JSON sidecars; the paper's
-figures come from the notebooks (``goalgan figures``, ``figures.py``).
+figures come from the notebooks (``goalgan figures``: ``figure_specs``, ``notebook_runner``).
 """
 
 from __future__ import annotations
@@ -15,13 +15,10 @@ import pandas as pd
 
 from goalgan_core.results import RunStore
 from goalgan_core.study.figure_files import save
+from goalgan_core.study.figure_specs import NDIM_DIMS
 from goalgan_core.study.grid import RunSpec
 from goalgan_core.study.results_tree import run_path, run_paths
-from goalgan_core.study.stats import BOOTSTRAP
 from goalgan_core.study.sweep import run_sweep
-
-NDIM_DIMS = (2, 3, 4, 5, 6)
-
 
 def point_mass_specs(seeds: Sequence[int], methods: Sequence[str] = ("goal-gan", "uniform"),
                      dims: Sequence[int] = NDIM_DIMS) -> list[RunSpec]:
@@ -95,55 +92,6 @@ def goal_snapshots_figure(metrics: pd.DataFrame, scale: str, profile: str, resul
     paths = save(fig, f"goals_coverage_{env.replace('-', '_')}", figures, sidecar)
     plt.close(fig)
     return paths
-
-
-SUMMARY_KEY = ["profile", "task", "method"]
-
-
-def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """Final coverage per task and method of one profile's runs: mean, interval (``stats.mean_and_interval``),
-    per-seed values and the mean wall time of a run (text cells, as SUMMARY.md shows them)."""
-    from goalgan_core.study.stats import mean_and_interval
-
-    rows = []
-    last = metrics.loc[metrics.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
-    for (task, method), group in last.groupby(["task", "method"], sort=True):
-        group = group.sort_values("seed")
-        mean, interval = mean_and_interval(group["coverage"].to_numpy(), 3)
-        rows.append({"profile": profile, "task": task, "method": method,
-                     "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
-                     "interval": str(interval or "- (one seed)"),
-                     "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
-                     "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
-    return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
-
-
-SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "wall time per run (s)"]
-
-
-def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
-    """``new`` plus the rows of ``old`` whose (profile, task, method) ``new`` lacks: a partial
-    results tree (``goalgan figures --only``) adds or updates its runs' rows only. The result has
-    ``new``'s columns: a column the summary no longer writes does not live on in the kept rows."""
-    keys = set(map(tuple, new[SUMMARY_KEY].to_numpy()))
-    kept = old[[tuple(k) not in keys for k in old[SUMMARY_KEY].to_numpy()]]
-    kept = kept[[c for c in new.columns if c in kept.columns]]
-    return pd.concat([new, kept], ignore_index=True).sort_values(SUMMARY_KEY).reset_index(drop=True)[new.columns]
-
-
-def summary_markdown(table: pd.DataFrame, scale: str) -> str:
-    """SUMMARY.md from ``summary_table`` rows: a section per profile (code first)."""
-    parts = []
-    for profile in sorted(table["profile"].unique(), key=lambda p: (p != "code", p)):
-        rows = table[table["profile"] == profile].sort_values(["task", "method"])
-        lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
-                 "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
-                 f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range.", "",
-                 "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
-        lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
-                  for _, r in rows.iterrows()]
-        parts.append("\n".join(lines) + "\n")
-    return "\n".join(parts or ["# No finished runs\n"])
 
 
 def _sidecar(frame: pd.DataFrame, scale: str, profile: str, results: Path, ci: str, what: str) -> dict:

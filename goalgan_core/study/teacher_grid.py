@@ -18,33 +18,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
 from goalgan_core.study import sweep
+from goalgan_core.study.figure_specs import spec as figure
 from goalgan_core.study.grid import RunSpec, Step, standing
 from goalgan_core.study.results_tree import run_path
 
 SCALE, PROFILE = "quick", "code"
-
-TASKS: tuple[tuple[str, Optional[int]], ...] = (("point-maze", None), ("multi-path-maze", None),
-                                                *(("point-nd", d) for d in range(2, 7)))
-"""The tasks (and N-dim dimensions) of the comparison."""
-
-BASELINES = ("goal-gan", "uniform")
-"""What every teacher is compared with."""
-
-SEEDS = (0, 1, 2, 3, 4)
-
-SMOKE_TASKS: tuple[tuple[str, Optional[int]], ...] = (("point-nd", 2), ("point-nd", 3))
-"""The tasks of the smoke-scale grid (the notebook's check that every step runs): two, so that
-there is something to aggregate across."""
+FIGURE = "beyond01_teachers"
+"""The figure whose runs this grid computes (``figure_specs``: tasks, methods, seeds)."""
 
 
 def specs(scale: str = SCALE, seeds: Optional[Sequence[int]] = None) -> list[RunSpec]:
-    """Every run of the comparison, seed-major; at ``smoke`` two N-dim tasks and seed 0."""
-    tasks = SMOKE_TASKS if scale == "smoke" else TASKS
-    seeds = tuple(seeds) if seeds is not None else ((0,) if scale == "smoke" else SEEDS)
-    return [RunSpec(task, method, seed, dim) for seed in seeds for task, dim in tasks
-            for method in (*BEYOND_METHODS, *(BEYOND_VARIANTS if task == "point-nd" else ()), *BASELINES)]
+    """Every run of the comparison, seed-major (beyond01's runs at ``scale``)."""
+    return figure(FIGURE).runs(scale, seeds)
 
 
 def status(results: str | Path) -> list[dict]:

@@ -1,0 +1,107 @@
+"""The study's reports, each rendered from a table kept beside it as CSV: ``REPRODUCTION.md``
+(the paper's acceptance table against ours: ``reproduction``) and ``SUMMARY.md`` (the final
+coverage of every finished run per profile, then the code profile's rliable aggregates across
+tasks: ``aggregate``). The figures command writes them after the notebooks (``notebook_runner``),
+``goalgan study`` after its quick-look figures; the README's results table is generated from
+SUMMARY.csv (``readme_table``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from goalgan_core.results import atomic_write_bytes
+from goalgan_core.study.stats import BOOTSTRAP
+
+
+SUMMARY_KEY = ["profile", "task", "method"]
+SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "wall time per run (s)"]
+
+
+def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """Final coverage per task and method of one profile's runs: mean, interval (``stats.mean_and_interval``),
+    per-seed values and the mean wall time of a run (text cells, as SUMMARY.md shows them)."""
+    from goalgan_core.study.stats import mean_and_interval
+
+    rows = []
+    last = metrics.loc[metrics.groupby(["task", "method", "seed"])["outer_iteration"].idxmax()]
+    for (task, method), group in last.groupby(["task", "method"], sort=True):
+        group = group.sort_values("seed")
+        mean, interval = mean_and_interval(group["coverage"].to_numpy(), 3)
+        rows.append({"profile": profile, "task": task, "method": method,
+                     "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
+                     "interval": str(interval or "- (one seed)"),
+                     "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
+                     "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
+    return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
+
+
+def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
+    """``new`` plus the rows of ``old`` whose (profile, task, method) ``new`` lacks: a partial
+    results tree (``goalgan figures --only``) adds or updates its runs' rows only. The result has
+    ``new``'s columns: a column the summary no longer writes does not live on in the kept rows."""
+    keys = set(map(tuple, new[SUMMARY_KEY].to_numpy()))
+    kept = old[[tuple(k) not in keys for k in old[SUMMARY_KEY].to_numpy()]]
+    kept = kept[[c for c in new.columns if c in kept.columns]]
+    return pd.concat([new, kept], ignore_index=True).sort_values(SUMMARY_KEY).reset_index(drop=True)[new.columns]
+
+
+def summary_markdown(table: pd.DataFrame, scale: str) -> str:
+    """SUMMARY.md from ``summary_table`` rows: a section per profile (code first)."""
+    parts = []
+    for profile in sorted(table["profile"].unique(), key=lambda p: (p != "code", p)):
+        rows = table[table["profile"] == profile].sort_values(["task", "method"])
+        lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
+                 "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
+                 f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range.", "",
+                 "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
+        lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
+                  for _, r in rows.iterrows()]
+        parts.append("\n".join(lines) + "\n")
+    return "\n".join(parts or ["# No finished runs\n"])
+
+
+
+def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, merge: bool = False) -> None:
+    """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
+    of every finished run at this scale, per profile, then the code profile's rliable aggregates
+    across tasks: ``aggregate.aggregate_markdown``), each rendered from its table, which is
+    kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
+    are kept from the existing tables instead of becoming 'no runs'."""
+    from goalgan_core.study.aggregate import aggregate_markdown
+    from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
+
+    report = reproduction_table(results_dir, scale)
+    runs = {profile: scan_runs(results_dir, scale, profile) for profile in ("code", "supplement")}
+    summaries = [summary_table(metrics, profile) for profile, metrics in runs.items() if not metrics.empty]
+    summary = (pd.concat(summaries, ignore_index=True) if summaries
+               else pd.DataFrame(columns=SUMMARY_KEY + SUMMARY_COLUMNS))
+    paths = {name: figure_dir / name for name in ("REPRODUCTION.md", "REPRODUCTION.csv", "SUMMARY.md", "SUMMARY.csv")}
+    if merge and paths["REPRODUCTION.csv"].exists():
+        report = keep_measured(read_table(paths["REPRODUCTION.csv"]), report, REPORT_KEY)
+    if merge and paths["SUMMARY.csv"].exists():
+        summary = keep_other_rows(read_table(paths["SUMMARY.csv"]), summary)
+    atomic_write_bytes(paths["REPRODUCTION.csv"], report.to_csv(index=False).encode())
+    atomic_write_bytes(paths["REPRODUCTION.md"], reproduction_markdown(report, scale).encode())
+    atomic_write_bytes(paths["SUMMARY.csv"], summary.to_csv(index=False).encode())
+    aggregates = "\n" + aggregate_markdown(runs["code"]) if not runs["code"].empty else ""
+    atomic_write_bytes(paths["SUMMARY.md"], (summary_markdown(summary, scale) + aggregates).encode())
+    log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
+    from goalgan_core.study.figures import repo_root
+
+    figures_root = repo_root() / "paper_figures"
+    if Path(figure_dir).resolve() in (figures_root.resolve(), (figures_root / "paper").resolve()):
+        from goalgan_core.study.readme_table import update
+
+        if update(repo_root() / "README.md", figures_root):
+            log("README.md: its results table rewritten from the summaries")
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A report table as written by ``write_reports``: text cells, ``measured`` as booleans."""
+    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    if "measured" in table:
+        table["measured"] = table["measured"] == "True"
+    return table
