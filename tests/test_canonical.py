@@ -78,6 +78,16 @@ def test_a_stale_run_is_recomputed_beside_the_stored_one_and_replaces_it_once_fi
     assert recomputed.equals(expected)  # the same seed and code: the same numbers
     assert canonical.specs(tree, SCALE, PROFILE) == []
 
+    import pandas as pd  # what the recompute moved: one row, the stored run's numerics and numbers beside the new
+
+    moved = pd.read_csv(canonical.staging(tree) / canonical.MOVED)
+    assert len(moved) == 1 and moved.loc[0, ["task", "method", "seed"]].tolist() == ["point-nd-2", "uniform", 1]
+    assert moved.loc[0, "stored_numerics"] == "native"
+    coverage = expected.sort_values("outer_iteration")["coverage"]
+    for when in ("stored", "recomputed"):
+        assert moved.loc[0, f"{when}_final"] == pytest.approx(coverage.iloc[-1], abs=1e-4)
+        assert moved.loc[0, f"{when}_last10"] == pytest.approx(coverage.iloc[-10:].mean(), abs=1e-4)
+
 
 def test_the_staging_tree_is_not_a_shipped_run(tree):
     from goalgan_core.study.reproduce import shipped_runs

@@ -10,3 +10,29 @@ def test_the_readmes_results_table_is_what_the_committed_summaries_give():
     block = text.split(readme_table.BEGIN)[1].split(readme_table.END)[0].strip()
     assert block == readme_table.table(repo_root() / "paper_figures")
     assert len(text.splitlines()) <= 120  # a user's entry, not a journal
+
+
+def test_docs_results_tables_are_what_the_committed_reports_give():
+    from goalgan_core.study import results_doc
+    from goalgan_core.study.figures import repo_root
+
+    text = (repo_root() / "docs" / "results.md").read_text()
+    tables = results_doc.tables(repo_root() / "paper_figures")
+    for name, body in tables.items():
+        assert results_doc.begin(name) in text, f"docs/results.md lost the markers of its {name} table"
+        assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
+
+
+def test_the_moved_table_sets_each_change_beside_the_seeds_spread():
+    import pandas as pd
+
+    from goalgan_core.study.results_doc import moved_table
+
+    moved = pd.DataFrame({"scale": "quick", "task": "point-maze", "method": "goal-gan", "seed": [0, 1],
+                          "stored_numerics": "native", "stored_route": "whole batch",
+                          "stored_final": [0.9, 0.5], "stored_last10": [0.8, 0.5],
+                          "recomputed_final": [0.8, 0.7], "recomputed_last10": [0.8, 0.6]})
+    row = moved_table(moved).splitlines()[2]
+    # means 0.700 -> 0.750: +0.050; seed 1 moved most (+0.2); recomputed seeds 0.70-0.80; last 10 +0.050
+    assert row == ("| quick | point-maze | goal-gan | 0, 1 | native, whole batch | 0.700 -> 0.750 | +0.050 | +0.200 | "
+                   "0.70-0.80 | +0.050 |")

@@ -115,6 +115,26 @@ def test_summary_gives_the_range_below_five_seeds_and_a_bootstrap_interval_from_
     np.testing.assert_allclose(reported, [lo, hi], atol=0.02)
 
 
+def test_summary_says_which_numerics_each_seed_was_computed_with(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from goalgan_core.study.reports import summary_table
+
+    recorded = {0: {"mode": "pinned", "pin": 2}, 1: None, 2: {"mode": "pinned", "pin": 2}}
+    rows = []
+    for seed, numerics in recorded.items():
+        run = tmp_path / f"seed_{seed}"
+        run.mkdir()
+        (run / "config.json").write_text(json.dumps({"config": {}, **({"numerics": numerics} if numerics else {})}))
+        rows.append({"task": "point-maze", "method": "goal-gan", "seed": seed, "outer_iteration": 3, "coverage": 0.5,
+                     "wall_time_s": 1.0, "run_dir": str(run)})
+    assert summary_table(pd.DataFrame(rows), "code")["numerics"].tolist() == ["pin 2: 0, 2; native: 1"]
+    same = pd.DataFrame([r for r in rows if r["seed"] != 1])
+    assert summary_table(same, "code")["numerics"].tolist() == ["pin 2"]
+
+
 def test_full_coverage_target_is_met_only_when_every_seed_comes_within_its_tolerance_of_one():
     from goalgan_core.study.reproduction import _measure, paper_targets, verdict
 

@@ -31,7 +31,7 @@ from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, sections_unrea
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, config_of, run_name
-from goalgan_core.study.results_tree import finished, run_path, stored_iterations, task_env_dim
+from goalgan_core.study.results_tree import finished, numerics_of, route_of, run_path, stored_iterations, task_env_dim
 
 SCALE, PROFILE = "quick", "code"
 
@@ -39,6 +39,14 @@ STAGING = "canonical"
 """The staging tree under a results tree: ``<results>/canonical/<scale>/<profile>/...``."""
 
 ANT_TASKS = ("ant-maze", "free-ant")
+
+MOVED = "moved.csv"
+"""``<results>/canonical/moved.csv``: one row per promoted run, the stored run's final coverage
+beside the recomputed one's, with the numerics and TRPO route the stored one was computed with
+(``record_move``); docs/results.md's table of what the recompute moved is generated from it."""
+
+MOVED_COLUMNS = ("scale", "profile", "task", "method", "seed", "outer_iterations", "stored_numerics",
+                 "stored_route", "stored_final", "stored_last10", "recomputed_final", "recomputed_last10")
 
 FIRST = (RunSpec("point-maze", "goal-gan", 0),)
 """Recomputed before every other: the run the README's command reproduces and ``make figures``
@@ -115,16 +123,53 @@ def staging(results: str | Path) -> Path:
     return Path(results) / STAGING
 
 
+def final_scores(run_dir: str | Path) -> tuple[float, float]:
+    """A finished run's coverage at its last outer iteration and the mean of its last
+    ``aggregate.FINAL_WINDOW`` evaluations (the teacher comparison's final score)."""
+    from goalgan_core.study.aggregate import FINAL_WINDOW
+
+    coverage = RunStore(run_dir).read_metrics().sort_values("outer_iteration")["coverage"]
+    return float(coverage.iloc[-1]), float(coverage.iloc[-FINAL_WINDOW:].mean())
+
+
+def record_move(results: str | Path, spec: RunSpec, stored: Path, recomputed: Path, scale: str = SCALE,
+                profile: str = PROFILE) -> None:
+    """Add (or replace) ``spec``'s row of ``MOVED``: the stored run's numbers and numerics beside
+    the recomputed run's."""
+    import pandas as pd
+
+    from goalgan_core.results import atomic_write_bytes
+
+    manifest = RunStore(stored).read_manifest()
+    (old_final, old_last), (new_final, new_last) = final_scores(stored), final_scores(recomputed)
+    row = {"scale": scale, "profile": profile, "task": spec.task, "method": spec.method, "seed": spec.seed,
+           "outer_iterations": int(RunStore(recomputed).read_manifest()["config"]["run"]["outer_iterations"]),
+           "stored_numerics": numerics_of(manifest), "stored_route": route_of(manifest),
+           "stored_final": round(old_final, 4), "stored_last10": round(old_last, 4),
+           "recomputed_final": round(new_final, 4), "recomputed_last10": round(new_last, 4)}
+    path = staging(results) / MOVED
+    table = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=MOVED_COLUMNS)
+    key = ["scale", "profile", "task", "method", "seed"]
+    same = (table[key].astype(str) == pd.Series({k: str(row[k]) for k in key})).all(axis=1)
+    table = pd.concat([table[~same], pd.DataFrame([row])], ignore_index=True)
+    table = table.sort_values(key).reset_index(drop=True)[list(MOVED_COLUMNS)]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(path, table.to_csv(index=False).encode())
+
+
 def promote(results: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> Path:
     """Put a finished staged run in the place of the stored one: the stored directory is moved
     aside, the staged one renamed into its place, then the old one removed (a crash between the
     two renames leaves both, and the next call finishes the move). Its state.pt goes: a finished
-    quick-scale run keeps no resumable state."""
+    quick-scale run keeps no resumable state. Before the move the two runs' numbers go into
+    ``MOVED`` (``record_move``)."""
     staged = run_path(staging(results), scale, profile, spec)
     live = run_path(results, scale, profile, spec)
     for name in ("state.pt", ".lock", ".progress.json"):
         (staged / name).unlink(missing_ok=True)
     aside = staging(results) / ".replaced" / run_name(spec)
+    if live.exists() and staged.exists():
+        record_move(results, spec, live, staged, scale, profile)
     if live.exists():
         if aside.exists():
             shutil.rmtree(aside)

@@ -13,11 +13,12 @@ from pathlib import Path
 import pandas as pd
 
 from goalgan_core.results import atomic_write_bytes
+from goalgan_core.study.results_tree import numerics_label
 from goalgan_core.study.stats import BOOTSTRAP
 
 
 SUMMARY_KEY = ["profile", "task", "method"]
-SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "wall time per run (s)"]
+SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "numerics", "wall time per run (s)"]
 
 
 def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
@@ -34,8 +35,22 @@ def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
                      "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
                      "interval": str(interval or "- (one seed)"),
                      "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
+                     "numerics": _numerics(group),
                      "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
     return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
+
+
+def _numerics(group: pd.DataFrame) -> str:
+    """Which numerics the group's runs were computed with (``results_tree.numerics_of``): one label
+    where all agree ('pin 2'), else each label with the seeds that have it ('pin 2: 1, 2; native: 0'),
+    so a mean over seeds of mixed computations says so."""
+    if "run_dir" not in group:  # a table not read from a results tree
+        return "-"
+    labels = {int(seed): numerics_label(run) for seed, run in zip(group["seed"], group["run_dir"])}
+    if len(set(labels.values())) == 1:
+        return next(iter(labels.values()))
+    return "; ".join(f"{label}: {', '.join(str(s) for s, l in labels.items() if l == label)}"
+                     for label in sorted(set(labels.values()), key=lambda l: (l == "native", l)))
 
 
 def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
@@ -55,7 +70,9 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
         rows = table[table["profile"] == profile].sort_values(["task", "method"])
         lines = [f"# Final coverage of every run ({scale} scale, {profile} profile)", "",
                  "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
-                 f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range.", "",
+                 f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range. numerics: the pin the "
+                 "runs were computed under ('native': before the pin, so a run recomputes bit for bit on its own "
+                 "CPU kind only; docs/figures.md), per seed where they differ.", "",
                  "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
         lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
                   for _, r in rows.iterrows()]
@@ -68,7 +85,8 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     """REPRODUCTION.md (the paper's acceptance table vs ours) and SUMMARY.md (the final coverage
     of every finished run at this scale, per profile, then the code profile's rliable aggregates
     across tasks: ``aggregate.aggregate_markdown``), each rendered from its table, which is
-    kept beside it as CSV. ``merge`` (``--only``): rows whose runs are not in the results tree
+    kept beside it as CSV; at the quick scale also RECOMPUTED.csv, the canonical recompute's
+    record of what it moved (``canonical.MOVED``) as this redraw found it. ``merge`` (``--only``): rows whose runs are not in the results tree
     are kept from the existing tables instead of becoming 'no runs'."""
     from goalgan_core.study.aggregate import aggregate_markdown
     from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
@@ -89,6 +107,9 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     aggregates = "\n" + aggregate_markdown(runs["code"]) if not runs["code"].empty else ""
     atomic_write_bytes(paths["SUMMARY.md"], (summary_markdown(summary, scale) + aggregates).encode())
     log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
+    moved = Path(results_dir) / "canonical" / "moved.csv"
+    if scale == "quick" and moved.exists():  # what the canonical recompute moved, as this redraw found it
+        atomic_write_bytes(figure_dir / "RECOMPUTED.csv", moved.read_bytes())
     from goalgan_core.study.figures import repo_root
 
     figures_root = repo_root() / "paper_figures"
@@ -97,6 +118,10 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
 
         if update(repo_root() / "README.md", figures_root):
             log("README.md: its results table rewritten from the summaries")
+        from goalgan_core.study import results_doc
+
+        if results_doc.update(repo_root() / "docs" / "results.md", figures_root):
+            log("docs/results.md: its tables rewritten from the summaries and RECOMPUTED.csv")
 
 
 def read_table(path: Path) -> pd.DataFrame:

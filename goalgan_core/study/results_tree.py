@@ -6,6 +6,8 @@ The one place that knows the layout and what "finished" means:
   seed), ``run_paths`` the directories of a metrics table (the figures' sidecars);
 * ``stored_iterations`` and ``finished``: a run is finished when all of its outer iterations are
   stored (its config's count, or the count a caller is about to run it to);
+* ``numerics_of`` and ``route_of``: how a stored run computed (the pin it ran under, its TRPO
+  route), which the reports state beside its numbers;
 * ``load_runs`` reads the runs of a tree (all of them, or those of a grid) as one metrics table
   with the columns that name each run and whether it is finished.
 """
@@ -62,6 +64,29 @@ def finished(run_dir: str | Path, total: Optional[int] = None) -> bool:
             return False
         total = outer_iterations(run_dir)
     return _all_stored(stored_iterations(run_dir), total)
+
+
+def numerics_of(manifest: dict) -> str:
+    """'pin N', or 'native' for a run stored without the pin."""
+    recorded = manifest.get("numerics") or {}
+    return f"pin {recorded.get('pin')}" if recorded.get("mode") == "pinned" else "native"
+
+
+def route_of(manifest: dict) -> str:
+    """The TRPO route a stored config records (``config.ROUTE_KEYS``, a missing key read as the
+    value runs stored before it computed with): 'whole batch', or the chunked route's products
+    and forward passes."""
+    from goalgan_core.config import with_stored_route
+
+    trpo = with_stored_route(manifest["config"])["trpo"]
+    if int(trpo["chunk_rows"]) == 0:
+        return "whole batch"
+    return f"chunked, products {trpo['products']}, forward {trpo['forward']}"
+
+
+def numerics_label(run_dir: str | Path) -> str:
+    """'pin N' or 'native': the numerics a stored run records (``numerics_of``)."""
+    return numerics_of(RunStore(run_dir).read_manifest())
 
 
 def _all_stored(last_iteration: int, total: int) -> bool:

@@ -1,0 +1,127 @@
+"""docs/results.md's tables, generated from the committed reports (``paper_figures/SUMMARY.csv``,
+``paper_figures/paper/SUMMARY.csv``, and ``paper_figures/RECOMPUTED.csv``: the canonical
+recompute's record of what it moved, ``canonical.MOVED``, as the last redraw found it), so that the
+numbers in the doc are the archive's: ``goalgan figures`` rewrites each table between its marker
+lines whenever it writes the reports, and a test holds the doc to what the committed files give.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Sequence
+
+import pandas as pd
+
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
+from goalgan_core.study.readme_table import summary_path
+
+PAPER_METHODS = ("goal-gan", "gan-fit-all", "goal-gan-true-label", "goal-gan-progress", "uniform", "uniform-l2",
+                 "oracle", "oracle-feasible", "sagg-riac", "self-play")
+"""The paper's methods (Goal GAN, its ablations and the baselines), in the order the rows list them."""
+
+POINT_MASS = ("point-maze", "multi-path-maze", *(f"point-nd-{d}" for d in range(2, 7)))
+ANT = ("free-ant", "ant-maze")
+TEACHERS = ("goal-gan", *BEYOND_METHODS, *BEYOND_VARIANTS, "uniform")
+
+
+def begin(name: str) -> str:
+    return f"<!-- generated table: {name} (goalgan figures rewrites it; do not edit) -->"
+
+
+def end(name: str) -> str:
+    return f"<!-- end of table: {name} -->"
+
+
+def _summary(figures_root: Path, scale: str) -> pd.DataFrame:
+    path = summary_path(figures_root, scale)
+    if not path.exists():
+        return pd.DataFrame(columns=["profile", "task", "method"])
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    return frame[frame["profile"] == "code"]
+
+
+def _seeds(row: pd.Series) -> int:
+    return len([p for p in str(row["per seed"]).split(",") if p.strip()])
+
+
+def run_rows(summary: pd.DataFrame, tasks: Sequence[str], methods: Sequence[str]) -> str:
+    """One row per (task, method) with finished runs: iterations, mean, interval, each seed, numerics."""
+    lines = ["| task | method | outer iterations | final coverage (mean) | interval | per seed | numerics |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for task in tasks:
+        for method in methods:
+            rows = summary[(summary["task"] == task) & (summary["method"] == method)]
+            for _, r in rows.iterrows():
+                lines.append(f"| {task} | {method} | {r['outer iterations']} | {r['coverage (mean)']} | "
+                             f"{r['interval']} | {r['per seed']} | {r.get('numerics', '') or '-'} |")
+    return "\n".join(lines) if len(lines) > 2 else "(no finished runs)"
+
+
+def teacher_pivot(summary: pd.DataFrame) -> str:
+    """Method x task: the mean final coverage over the finished seeds (their count in brackets)."""
+    tasks = [t for t in POINT_MASS if (summary["task"] == t).any()]
+    lines = ["| method | " + " | ".join(tasks) + " |", "| --- |" + " --- |" * len(tasks)]
+    for method in TEACHERS:
+        cells = []
+        for task in tasks:
+            rows = summary[(summary["task"] == task) & (summary["method"] == method)]
+            cells.append(f"{float(rows.iloc[0]['coverage (mean)']):.2f} ({_seeds(rows.iloc[0])})" if len(rows) else "-")
+        if any(c != "-" for c in cells):
+            lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def moved_table(moved: pd.DataFrame) -> str:
+    """Per (scale, task, method) recomputed: the seeds recomputed, how the stored runs had been
+    computed, the mean final coverage stored and recomputed over those seeds, the change, the
+    largest change of one seed, and the recomputed seeds' range (the seeds' own spread)."""
+    if moved.empty:
+        return "(no run recomputed yet)"
+    lines = ["| scale | task | method | seeds | stored as | final coverage: stored -> recomputed | change | "
+             "largest seed change | recomputed seeds' range | last-10 mean change |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (scale, task, method), g in moved.groupby(["scale", "task", "method"], sort=True):
+        change = g["recomputed_final"] - g["stored_final"]
+        largest = change.iloc[change.abs().to_numpy().argmax()]
+        stored_as = "; ".join(sorted({f"{n}, {r}" for n, r in zip(g["stored_numerics"], g["stored_route"])}))
+        lines.append(f"| {scale} | {task} | {method} | {', '.join(str(s) for s in sorted(g['seed']))} | {stored_as} | "
+                     f"{g['stored_final'].mean():.3f} -> {g['recomputed_final'].mean():.3f} | {change.mean():+.3f} | "
+                     f"{largest:+.3f} | {g['recomputed_final'].min():.2f}-{g['recomputed_final'].max():.2f} | "
+                     f"{(g['recomputed_last10'] - g['stored_last10']).mean():+.3f} |")
+    return "\n".join(lines)
+
+
+def tables(figures_root: Path) -> dict[str, str]:
+    """Each generated table of docs/results.md by name."""
+    quick, paper = _summary(figures_root, "quick"), _summary(figures_root, "paper")
+    moved_path = Path(figures_root) / "RECOMPUTED.csv"
+    moved = pd.read_csv(moved_path) if moved_path.exists() else pd.DataFrame()
+    return {
+        "point-mass": run_rows(quick, POINT_MASS, PAPER_METHODS),
+        "ant-quick": run_rows(quick, ANT, PAPER_METHODS),
+        "paper-budget": run_rows(paper, (*ANT, "multi-path-maze"), PAPER_METHODS),
+        "teachers": teacher_pivot(quick),
+        "moved": moved_table(moved),
+    }
+
+
+def rewrite(path: Path, blocks: dict[str, str], write: Callable[[Path, bytes], None] | None = None) -> bool:
+    """Rewrite each named block of ``path`` between its markers; True where the file changed.
+    A block whose markers the file lacks is left out."""
+    text = old = Path(path).read_text()
+    for name, body in blocks.items():
+        if begin(name) not in text or end(name) not in text:
+            continue
+        head, rest = text.split(begin(name), 1)
+        _, tail = rest.split(end(name), 1)
+        text = f"{head}{begin(name)}\n{body}\n{end(name)}{tail}"
+    if text == old:
+        return False
+    if write is None:
+        from goalgan_core.results import atomic_write_bytes as write
+    write(Path(path), text.encode())
+    return True
+
+
+def update(doc: Path, figures_root: Path) -> bool:
+    return rewrite(doc, tables(figures_root))
