@@ -24,6 +24,11 @@ largest cost of an outer iteration after the physics, and torch ran them on one 
   through the same J^T pass as the Fisher-vector product's, and the log-std's part is
   -(1/N) sum A ((a - mu)^2 / sigma^2 - 1).
 
+Each choice is a back end in a table: ``PASSES[trpo.forward]`` (``TorchPasses``, ``NumpyPasses``)
+and ``PRODUCTS[trpo.products]`` (``torch_products``, ``numpy_products``). The torch back ends stay
+for the stored runs that took them (``goalgan reproduce`` recomputes a run on its recorded route)
+and as the baseline of ``benchmarks/trpo_routes.py`` and ``benchmarks/blas_products.py``.
+
 The numbers differ from the whole-batch path (``trpo.chunk_rows = 0``) and between the routes in
 the last bits of float32 sums, so a run records which route it used (``config.ROUTE_KEYS``).
 Each forward pass is computed once: the batch's old values and the product's activations come
@@ -53,15 +58,17 @@ def thread_pool(threads: int) -> ThreadPoolExecutor:
 
 
 class ChunkedBatch:
-    """A TRPO batch (inputs, actions, normalised advantages) split into fixed row chunks."""
+    """A TRPO batch (inputs, actions, normalised advantages) split into fixed row chunks; its
+    passes run on one back end (``PASSES[forward]``) and its Fisher-vector product's matrix
+    products on another (``PRODUCTS[products]``)."""
 
     def __init__(self, policy: GaussianMLPPolicy, obs: torch.Tensor, actions: torch.Tensor,
                  advantages: torch.Tensor, chunk_rows: int, threads: int, products: str = "torch",
                  forward: str = "torch") -> None:
-        for name, value in (("products", products), ("forward", forward)):
-            if value not in ("torch", "numpy"):
-                raise ValueError(f"{name} must be 'torch' or 'numpy', got {value!r}")
-        self.policy, self.n, self.products, self.forward = policy, obs.shape[0], products, forward
+        for name, value, table in (("products", products, PRODUCTS), ("forward", forward, PASSES)):
+            if value not in table:
+                raise ValueError(f"{name} must be one of {', '.join(map(repr, table))}, got {value!r}")
+        self.policy, self.n = policy, obs.shape[0]
         self.pool = thread_pool(max(1, threads))
         self.obs = torch.split(obs, chunk_rows)
         self.actions = torch.split(actions, chunk_rows)
@@ -73,49 +80,119 @@ class ChunkedBatch:
 
         self.weights = [m.weight.detach() for m in self.linears]
         self.biases = [m.bias.detach() for m in self.linears]
+        self.passes = PASSES[forward](self)
+        self.products = PRODUCTS[products]
+        self.cache, self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(self.passes.old)))
 
-        if forward == "numpy":
-            self.np_obs, self.np_actions, self.np_adv = ([x.numpy() for x in xs] for xs in (self.obs, self.actions, self.adv))
-            ws, bs = [w.numpy() for w in self.weights], [b.numpy() for b in self.biases]
-            log_std = self.policy.log_std.detach().numpy().copy()  # the old one, whatever the step does
-
-            def old(i: int) -> tuple:
-                mean, cache = self._numpy_forward(i, ws, bs, keep=True)
-                return cache, mean, log_std, _np_log_prob(self.np_actions[i], mean, log_std)
-        else:
-            def old(i: int) -> tuple:
-                with torch.no_grad():
-                    hs, slopes = self._activations(i)
-                    mean = torch.addmm(self.biases[-1], hs[-1], self.weights[-1].T)  # = the last nn.Linear
-                    log_std = self.policy.log_std.expand_as(mean)
-                    return (hs, slopes), mean, log_std, gaussian_log_prob(self.actions[i], mean, log_std)
-
-        self.cache, self.old_mean, self.old_log_std, self.old_logp = (list(x) for x in zip(*self.map(old)))
-
-    # ------------------------------------------------------------------ helpers
     def map(self, fn: Callable[[int], object]) -> list:
         """fn(chunk index) for every chunk, on the pool; results in chunk order."""
         return list(self.pool.map(fn, range(len(self.obs))))
 
-    def _forward(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.policy(self.obs[i])
+    # ------------------------------------------------------------------ TRPO's quantities
+    def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
+        """Surrogate loss -mean(ratio * A) and its gradient (``TorchPasses`` at the current
+        parameters, ``NumpyPasses`` at the batch's own, where TRPO takes it)."""
+        return self.passes.loss_and_grad(params)
 
-    def _activations(self, i: int) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    def loss_and_kl(self) -> tuple[float, float]:
+        """Surrogate loss and mean KL(old || current) without gradients (the line search)."""
+        return self.passes.loss_and_kl()
+
+    def fisher_product(self, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
+        """F v at the old parameters, those the batch was built at: the closed form of the module
+        docstring, on the activations computed then."""
+        shapes = [(w.shape, b.shape) for w, b in zip(self.weights, self.biases)]
+        sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
+        fisher = _Fisher(shapes, sizes, sum(sizes), self.policy.log_std.requires_grad,
+                         torch.exp(-2 * self.policy.log_std.detach()) / self.n, damping)
+        return self.products(self, fisher)
+
+
+class _Fisher:
+    """What both products need: the parameters' shapes and flat sizes, whether the log-std is
+    learned, diag(1/sigma^2) / N, and the damping."""
+
+    def __init__(self, shapes: list, sizes: list[int], n_mean: int, learn_std: bool, scale: torch.Tensor,
+                 damping: float) -> None:
+        self.shapes, self.sizes, self.n_mean, self.learn_std = shapes, sizes, n_mean, learn_std
+        self.scale, self.damping = scale, damping
+
+
+# ---------------------------------------------------------------------- the passes' back ends
+class TorchPasses:
+    """The batch's passes on torch (``trpo.forward = 'torch'``): the old policy's values and the
+    activations the product reuses from one pass, the surrogate's gradient by autograd at the
+    current parameters, the line search's surrogate and KL from one forward per step."""
+
+    def __init__(self, batch: ChunkedBatch) -> None:
+        self.batch = batch
+
+    def activations(self, i: int) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
         """Chunk i's inputs and hidden activations at the old parameters, and tanh's slopes
         there: what the Fisher-vector product reuses. The same operations as ``mean_net``
         (``nn.Linear`` is ``addmm`` on 2-D inputs), so the same bits."""
-        h, hs, slopes = self.obs[i], [self.obs[i]], []
-        for w, b in zip(self.weights[:-1], self.biases[:-1]):
-            h = torch.tanh(torch.addmm(b, h, w.T))
+        b = self.batch
+        h, hs, slopes = b.obs[i], [b.obs[i]], []
+        for w, bias in zip(b.weights[:-1], b.biases[:-1]):
+            h = torch.tanh(torch.addmm(bias, h, w.T))
             hs.append(h)
             slopes.append(1 - h * h)
         return hs, slopes
 
-    def _numpy_forward(self, i: int, ws: list[np.ndarray], bs: list[np.ndarray],
-                       keep: bool) -> tuple[np.ndarray, tuple[list[np.ndarray], list[np.ndarray]]]:
-        """Chunk i through the tanh MLP in numpy float32 at weights ws and biases bs: the mean,
-        and (keep) the inputs, hidden activations and tanh's slopes that the J^T passes reuse."""
-        h = self.np_obs[i]
+    def old(self, i: int) -> tuple:
+        b = self.batch
+        with torch.no_grad():
+            hs, slopes = self.activations(i)
+            mean = torch.addmm(b.biases[-1], hs[-1], b.weights[-1].T)  # = the last nn.Linear
+            log_std = b.policy.log_std.expand_as(mean)
+            return (hs, slopes), mean, log_std, gaussian_log_prob(b.actions[i], mean, log_std)
+
+    def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
+        b = self.batch
+
+        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
+            ratio = torch.exp(b.policy.log_prob(b.obs[i], b.actions[i]) - b.old_logp[i])
+            loss = -(ratio * b.adv[i]).sum() / b.n
+            grads = torch.autograd.grad(loss, params)
+            return loss.detach(), torch.cat([g.reshape(-1) for g in grads])
+
+        loss, grad = _in_chunk_order(b.map(part))
+        return float(loss), grad
+
+    def loss_and_kl(self) -> tuple[float, float]:
+        b = self.batch
+
+        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
+            with torch.no_grad():  # grad mode is per thread: set it in the worker
+                mean, log_std = b.policy(b.obs[i])  # one forward for both sums
+                ratio = torch.exp(gaussian_log_prob(b.actions[i], mean, log_std) - b.old_logp[i])
+                kl = gaussian_kl(b.old_mean[i], b.old_log_std[i], mean, log_std)
+                return -(ratio * b.adv[i]).sum(), kl.sum()
+
+        loss, kl = _in_chunk_order(b.map(part))
+        return float(loss) / b.n, float(kl) / b.n
+
+    @staticmethod
+    def torch_cache(cache: list) -> list:
+        return cache
+
+
+class NumpyPasses:
+    """The batch's passes on numpy float32 (``trpo.forward = 'numpy'``, the default): the same
+    passes as ``TorchPasses``, the surrogate's gradient in closed form at the batch's own
+    parameters (module docstring)."""
+
+    def __init__(self, batch: ChunkedBatch) -> None:
+        self.batch = batch
+        self.obs, self.actions, self.adv = ([x.numpy() for x in xs] for xs in (batch.obs, batch.actions, batch.adv))
+        self.old_ws, self.old_bs = [w.numpy() for w in batch.weights], [b.numpy() for b in batch.biases]
+        self.old_log_std = batch.policy.log_std.detach().numpy().copy()  # the old one, whatever the step does
+
+    def forward(self, i: int, ws: list[np.ndarray], bs: list[np.ndarray],
+                keep: bool) -> tuple[np.ndarray, tuple[list[np.ndarray], list[np.ndarray]]]:
+        """Chunk i through the tanh MLP at weights ws and biases bs: the mean, and (keep) the
+        inputs, hidden activations and tanh's slopes that the J^T passes reuse."""
+        h = self.obs[i]
         hs, slopes = [h], []
         for w, b in zip(ws[:-1], bs[:-1]):
             z = h @ w.T
@@ -128,137 +205,118 @@ class ChunkedBatch:
         mean += bs[-1]
         return mean, (hs, slopes)
 
-    def _surrogate_sum(self, i: int) -> torch.Tensor:
-        ratio = torch.exp(self.policy.log_prob(self.obs[i], self.actions[i]) - self.old_logp[i])
-        return -(ratio * self.adv[i]).sum()
+    def old(self, i: int) -> tuple:
+        mean, cache = self.forward(i, self.old_ws, self.old_bs, keep=True)
+        return cache, mean, self.old_log_std, _np_log_prob(self.actions[i], mean, self.old_log_std)
 
-    # ------------------------------------------------------------------ TRPO's quantities
     def loss_and_grad(self, params: list[torch.Tensor]) -> tuple[float, torch.Tensor]:
-        """Surrogate loss -mean(ratio * A) and its gradient: on torch at the current parameters,
-        on numpy (``forward``) at the batch's own, where TRPO takes it."""
-        if self.forward == "numpy":
-            return self._numpy_loss_and_grad()
-
-        def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
-            loss = self._surrogate_sum(i) / self.n
-            grads = torch.autograd.grad(loss, params)
-            return loss.detach(), torch.cat([g.reshape(-1) for g in grads])
-
-        loss, grad = _in_chunk_order(self.map(part))
-        return float(loss), grad
-
-    def _numpy_loss_and_grad(self) -> tuple[float, torch.Tensor]:
-        """``loss_and_grad`` on numpy at the batch's parameters: ratio 1, the gradient in the
-        mean through J^T, the log-std's in closed form (module docstring)."""
-        ws = [w.numpy() for w in self.weights]
-        log_std = self.policy.log_std.detach().numpy()
+        """At the batch's parameters: ratio 1, the gradient in the mean through J^T, the
+        log-std's in closed form (``params`` are those parameters)."""
+        b = self.batch
+        ws = [w.numpy() for w in b.weights]
+        log_std = b.policy.log_std.detach().numpy()
         inv_std = np.exp(-log_std)
-        learn_std = self.policy.log_std.requires_grad
+        learn_std = b.policy.log_std.requires_grad
 
         def part(i: int) -> list[np.ndarray]:
-            hs, slopes = self.cache[i]
-            z = (self.np_actions[i] - self.old_mean[i]) * inv_std
-            weight = self.np_adv[i][:, None] / -self.n  # -(A / N)
-            out = [-self.np_adv[i].sum() / self.n, *_backward(weight * z * inv_std, hs, slopes, ws)]
+            hs, slopes = b.cache[i]
+            z = (self.actions[i] - b.old_mean[i]) * inv_std
+            weight = self.adv[i][:, None] / -b.n  # -(A / N)
+            out = [-self.adv[i].sum() / b.n, *_backward(weight * z * inv_std, hs, slopes, ws)]
             return out + [(weight * (z * z - 1)).sum(0)] if learn_std else out
 
-        loss, *grads = _in_chunk_order(self.map(part))
+        loss, *grads = _in_chunk_order(b.map(part))
         return float(loss), torch.from_numpy(np.concatenate([g.reshape(-1) for g in grads]))
 
     def loss_and_kl(self) -> tuple[float, float]:
-        """Surrogate loss and mean KL(old || current) without gradients (the line search)."""
-        if self.forward == "numpy":
-            ws = [m.weight.detach().numpy() for m in self.linears]
-            bs = [m.bias.detach().numpy() for m in self.linears]
-            log_std = self.policy.log_std.detach().numpy()
+        b = self.batch
+        ws = [m.weight.detach().numpy() for m in b.linears]
+        bs = [m.bias.detach().numpy() for m in b.linears]
+        log_std = b.policy.log_std.detach().numpy()
 
-            def part(i: int) -> tuple[np.ndarray, np.ndarray]:
-                mean, _ = self._numpy_forward(i, ws, bs, keep=False)  # one forward for both sums
-                ratio = np.exp(_np_log_prob(self.np_actions[i], mean, log_std) - self.old_logp[i])
-                kl = _np_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
-                return -(ratio * self.np_adv[i]).sum(), kl.sum()
-        else:
-            def part(i: int) -> tuple[torch.Tensor, torch.Tensor]:
-                with torch.no_grad():  # grad mode is per thread: set it in the worker
-                    mean, log_std = self._forward(i)  # one forward for both sums
-                    ratio = torch.exp(gaussian_log_prob(self.actions[i], mean, log_std) - self.old_logp[i])
-                    kl = gaussian_kl(self.old_mean[i], self.old_log_std[i], mean, log_std)
-                    return -(ratio * self.adv[i]).sum(), kl.sum()
+        def part(i: int) -> tuple[np.ndarray, np.ndarray]:
+            mean, _ = self.forward(i, ws, bs, keep=False)  # one forward for both sums
+            ratio = np.exp(_np_log_prob(self.actions[i], mean, log_std) - b.old_logp[i])
+            kl = _np_kl(b.old_mean[i], b.old_log_std[i], mean, log_std)
+            return -(ratio * self.adv[i]).sum(), kl.sum()
 
-        loss, kl = _in_chunk_order(self.map(part))
-        return float(loss) / self.n, float(kl) / self.n
+        loss, kl = _in_chunk_order(b.map(part))
+        return float(loss) / b.n, float(kl) / b.n
 
-    def fisher_product(self, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
-        """F v at the old parameters, those the batch was built at: the closed form above, on
-        the activations computed then."""
-        weights, cache = self.weights, self.cache
-        shapes = [(w.shape, b.shape) for w, b in zip(weights, self.biases)]
-        sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
-        n_mean = sum(sizes)
-        learn_std = self.policy.log_std.requires_grad
-        scale = torch.exp(-2 * self.policy.log_std.detach()) / self.n
+    @staticmethod
+    def torch_cache(cache: list) -> list:
+        """Torch views of numpy's activations, for torch's products."""
+        return [([torch.from_numpy(h) for h in hs], [torch.from_numpy(d) for d in slopes]) for hs, slopes in cache]
 
-        if self.products == "numpy":
-            return self._numpy_product(weights, shapes, cache, scale, learn_std, damping)
 
-        if self.forward == "numpy":  # torch views of numpy's activations
-            cache = [([torch.from_numpy(h) for h in hs], [torch.from_numpy(d) for d in slopes]) for hs, slopes in cache]
+PASSES: dict[str, type] = {"torch": TorchPasses, "numpy": NumpyPasses}
+"""``trpo.forward`` -> the back end of the batch's passes."""
 
-        def chunk_product(i: int, tangents: list[tuple[torch.Tensor, torch.Tensor]]) -> list[torch.Tensor]:
-            hs, slopes = cache[i]
-            with torch.no_grad():
-                jv = None  # forward mode: d mean = J v, layer by layer
-                for layer, (dw, db) in enumerate(tangents):
-                    z = torch.addmm(db, hs[layer], dw.T)
-                    if jv is not None:
-                        z.addmm_(jv, weights[layer].T)
-                    jv = z * slopes[layer] if layer < len(slopes) else z
-                g = jv * scale  # diag(1/sigma^2) / N
-                out = []
-                for layer in reversed(range(len(weights))):  # backward: J^T g
-                    out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
-                    if layer > 0:
-                        g = (g @ weights[layer]) * slopes[layer - 1]
-            return out[::-1]
 
-        def product(v: torch.Tensor) -> torch.Tensor:
-            parts = torch.split(v[:n_mean], sizes)
-            tangents = [(parts[2 * k].reshape(w), parts[2 * k + 1].reshape(b)) for k, (w, b) in enumerate(shapes)]
-            total = _in_chunk_order(self.map(lambda i: chunk_product(i, tangents)))
-            return _with_log_std(torch.cat(total), v, n_mean, learn_std, damping)
+# ---------------------------------------------------------------------- the products' back ends
+def torch_products(batch: ChunkedBatch, f: _Fisher) -> Callable[[torch.Tensor], torch.Tensor]:
+    """``fisher_product`` with its matrix products on torch (``trpo.products = 'torch'``)."""
+    weights, cache = batch.weights, batch.passes.torch_cache(batch.cache)
 
-        return product
-
-    def _numpy_product(self, weights: list[torch.Tensor], shapes: list, cache: list, scale: torch.Tensor,
-                       learn_std: bool, damping: float) -> Callable[[torch.Tensor], torch.Tensor]:
-        """``fisher_product`` with its matrix products on numpy's BLAS (``trpo.products =
-        'numpy'``): the same passes over the same activations (views, not copies), the
-        products through OpenBLAS at one thread (``threads.one_blas_thread`` holds it there
-        while a run runs), the partial sums added in chunk order."""
-        ws = [w.numpy() for w in weights]
-        acts = [([_numpy(h) for h in hs], [_numpy(d) for d in slopes]) for hs, slopes in cache]
-        sizes = [n for w, b in shapes for n in (w.numel(), b.numel())]
-        n_mean, inv_var = sum(sizes), scale.numpy()
-
-        def chunk_product(i: int, tangents: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
-            hs, slopes = acts[i]
+    def chunk_product(i: int, tangents: list[tuple[torch.Tensor, torch.Tensor]]) -> list[torch.Tensor]:
+        hs, slopes = cache[i]
+        with torch.no_grad():
             jv = None  # forward mode: d mean = J v, layer by layer
             for layer, (dw, db) in enumerate(tangents):
-                z = hs[layer] @ dw.T
-                z += db
+                z = torch.addmm(db, hs[layer], dw.T)
                 if jv is not None:
-                    z += jv @ ws[layer].T
+                    z.addmm_(jv, weights[layer].T)
                 jv = z * slopes[layer] if layer < len(slopes) else z
-            return _backward(jv * inv_var, hs, slopes, ws)  # diag(1/sigma^2) / N, then J^T
+            g = jv * f.scale  # diag(1/sigma^2) / N
+            out = []
+            for layer in reversed(range(len(weights))):  # backward: J^T g
+                out += [g.sum(0), (g.T @ hs[layer]).reshape(-1)]
+                if layer > 0:
+                    g = (g @ weights[layer]) * slopes[layer - 1]
+        return out[::-1]
 
-        def product(v: torch.Tensor) -> torch.Tensor:
-            parts = np.split(v[:n_mean].detach().numpy(), np.cumsum(sizes)[:-1])
-            tangents = [(parts[2 * k].reshape(tuple(w)), parts[2 * k + 1].reshape(tuple(b)))
-                        for k, (w, b) in enumerate(shapes)]
-            total = _in_chunk_order(self.map(lambda i: chunk_product(i, tangents)))
-            return _with_log_std(torch.from_numpy(np.concatenate(total)), v, n_mean, learn_std, damping)
+    def product(v: torch.Tensor) -> torch.Tensor:
+        parts = torch.split(v[:f.n_mean], f.sizes)
+        tangents = [(parts[2 * k].reshape(w), parts[2 * k + 1].reshape(b)) for k, (w, b) in enumerate(f.shapes)]
+        total = _in_chunk_order(batch.map(lambda i: chunk_product(i, tangents)))
+        return _with_log_std(torch.cat(total), v, f.n_mean, f.learn_std, f.damping)
 
-        return product
+    return product
+
+
+def numpy_products(batch: ChunkedBatch, f: _Fisher) -> Callable[[torch.Tensor], torch.Tensor]:
+    """``fisher_product`` with its matrix products on numpy's BLAS (``trpo.products = 'numpy'``,
+    the default): the same passes over the same activations (views, not copies), the products
+    through OpenBLAS at one thread (``threads.one_blas_thread`` holds it there while a run runs),
+    the partial sums added in chunk order."""
+    ws = [w.numpy() for w in batch.weights]
+    acts = [([_numpy(h) for h in hs], [_numpy(d) for d in slopes]) for hs, slopes in batch.cache]
+    inv_var = f.scale.numpy()
+
+    def chunk_product(i: int, tangents: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+        hs, slopes = acts[i]
+        jv = None  # forward mode: d mean = J v, layer by layer
+        for layer, (dw, db) in enumerate(tangents):
+            z = hs[layer] @ dw.T
+            z += db
+            if jv is not None:
+                z += jv @ ws[layer].T
+            jv = z * slopes[layer] if layer < len(slopes) else z
+        return _backward(jv * inv_var, hs, slopes, ws)  # diag(1/sigma^2) / N, then J^T
+
+    def product(v: torch.Tensor) -> torch.Tensor:
+        parts = np.split(v[:f.n_mean].detach().numpy(), np.cumsum(f.sizes)[:-1])
+        tangents = [(parts[2 * k].reshape(tuple(w)), parts[2 * k + 1].reshape(tuple(b)))
+                    for k, (w, b) in enumerate(f.shapes)]
+        total = _in_chunk_order(batch.map(lambda i: chunk_product(i, tangents)))
+        return _with_log_std(torch.from_numpy(np.concatenate(total)), v, f.n_mean, f.learn_std, f.damping)
+
+    return product
+
+
+PRODUCTS: dict[str, Callable[[ChunkedBatch, _Fisher], Callable[[torch.Tensor], torch.Tensor]]] = {
+    "torch": torch_products, "numpy": numpy_products}
+"""``trpo.products`` -> the back end of the Fisher-vector product's matrix products."""
 
 
 def _in_chunk_order(per_chunk: list[list]) -> list:
