@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -69,7 +68,7 @@ def main() -> None:
     cases = [("point-maze", "smoke" if args.quick else "quick", {}),
              ("ant-maze", "smoke" if args.quick else args.ant_scale, {})]
     repeats = 1 if args.quick else args.repeats
-    result = {"machine": platform.processor() or platform.machine(), "repeats": repeats, "cases": {}}
+    result = {"machine": None, "repeats": repeats, "cases": {}}
     for env, scale, overrides in cases:
         seconds: dict[str, list[float]] = {"pinned": [], "native": []}
         phases: dict[str, list[dict]] = {"pinned": [], "native": []}
@@ -85,6 +84,9 @@ def main() -> None:
               f"{min(seconds['native']):.2f}-{max(seconds['native']):.2f} s; median ratio {ratio:.3f}", flush=True)
         for name in split["pinned"]:
             print(f"  {name:18s} pinned {split['pinned'][name]:6.2f} s  native {split['native'][name]:6.2f} s")
+    from goalgan_core.numerics import cpu_kind  # after the children: importing the package pins this process
+
+    result["machine"] = cpu_kind()
     if not args.quick:
         name = "numerics.json" if args.ant_scale == "quick" else f"numerics_ant_{args.ant_scale}.json"
         Path(__file__).with_name(name).write_text(json.dumps(result, indent=2))
