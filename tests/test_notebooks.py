@@ -59,6 +59,9 @@ def test_goalgan_figures_smoke_writes_every_figure_and_the_report(smoke_figures)
         assert (out / f"{name}.ipynb").exists()  # the executed notebook, kept beside its figure
     ndim = json.loads((out / "fig06_ndim_coverage.json").read_text())
     assert ndim["scale"] == "smoke" and ndim["seeds"] == [0] and len(ndim["runs"]) == 20
+    from goalgan_core.numerics import PIN
+
+    assert ndim["numerics"] == f"pin {PIN}"  # every run computed here, under today's pin
     assert "| N1 | point-nd | goal-gan | 2 |" in (out / "REPRODUCTION.md").read_text()
     assert "code profile" in (out / "SUMMARY.md").read_text()
     teachers = json.loads((out / "beyond01_teachers.json").read_text())

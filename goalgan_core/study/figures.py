@@ -24,7 +24,7 @@ from goalgan_core.study.figure_specs import (  # noqa: F401  (the notebooks' tab
     absent_ant_methods, default_seeds, spec)
 from goalgan_core.study.grid import RunSpec
 from goalgan_core.study.pointmass import run_study
-from goalgan_core.study.results_tree import load_runs, outer_iterations, run_paths
+from goalgan_core.study.results_tree import load_runs, numerics_label, outer_iterations, run_paths
 from goalgan_core.study.status import duration
 
 
@@ -119,7 +119,9 @@ def in_progress(metrics: pd.DataFrame) -> dict[str, str]:
 
 def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | Path, what: str,
             statistic: str | None = None, **extra) -> dict:
-    """The JSON sidecar of a figure drawn from ``metrics`` (a ``runs()`` table)."""
+    """The JSON sidecar of a figure drawn from ``metrics`` (a ``runs()`` table): what it shows, its
+    runs, seeds and statistic, and the numerics its runs were computed with (one label where all
+    agree, else each run's)."""
     from goalgan_core.study.plotting import CI_METHOD
 
     info = {"what": what, "scale": scale, "profile": profile, "statistic": statistic or CI_METHOD, **extra}
@@ -127,6 +129,9 @@ def sidecar(metrics: pd.DataFrame, scale: str, profile: str, results_dir: str | 
         info["seeds"] = sorted(int(s) for s in metrics["seed"].unique())
         info["runs"] = run_paths(metrics, display_path(Path(results_dir)), scale, profile)
         info["outer_iterations"] = int(metrics["outer_iteration"].max())
+        if "run_dir" in metrics:  # which numerics each run drawn was computed with ('pin 2', 'native')
+            labels = {str(display_path(Path(run))): numerics_label(run) for run in sorted(metrics["run_dir"].unique())}
+            info["numerics"] = (next(iter(labels.values())) if len(set(labels.values())) == 1 else labels)
     return info
 
 
