@@ -37,9 +37,11 @@ PAPER_FIGURES := fig02_ant_learning_curves,fig03_antmaze_goals,supp09_freeant_go
 paper-figures: venv
 	$(VENV)/bin/goalgan figures --scale paper --only $(PAPER_FIGURES) --jobs $(JOBS) --results $(RESULTS) --no-compute --unfinished
 
-# every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one
+# every stored run recomputed from its seed into $(REPRODUCED)/ and compared with the stored one;
+# UNTIL=K compares the first K outer iterations of each only
+UNTIL ?=
 reproduce: venv
-	$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --out $(REPRODUCED)
+	$(VENV)/bin/goalgan reproduce --shipped $(RESULTS) --out $(REPRODUCED) $(if $(UNTIL),--until-iteration $(UNTIL))
 
 # the study's long grids (goalgan grid --help): NAME=canonical (the recompute of stale shipped runs,
 # docs/figures.md), teacher-grid (docs/results.md), ant-quick-grid and ant-queue (docs/ant.md); one
