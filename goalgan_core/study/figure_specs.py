@@ -70,7 +70,8 @@ archive holds, so that ``make figures`` computes none."""
 VARIANTS = ("goal-gan", "goal-gan-true-label", "goal-gan-progress")
 """supp08's methods: Goal GAN and its two labelling variants."""
 
-VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ANT_TASKS, "paper": ()}
+VARIANT_ANT_TASKS_AT: dict[str, tuple[str, ...]] = {"smoke": ("ant-maze",), "quick": ("ant-maze", "free-ant"),
+                                                   "paper": ()}
 """The Ant tasks on which supp08 draws our runs of its three methods at each scale; on the others
 it draws the paper's curves only. At ``paper`` the queue has not reached the variants."""
 
