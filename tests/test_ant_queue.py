@@ -115,3 +115,16 @@ def test_dry_run_prices_a_method_measured_at_another_scale_by_its_env_steps(tmp_
     assert rows.loc["ant-maze/oracle/seed_0", "source"] == "steps from quick"
     assert rows.loc["ant-maze/oracle/seed_0", "projected_s"] == pytest.approx(cfg.run.outer_iterations * expected)
     assert rows.loc["ant-maze/goal-gan/seed_0", "source"] == "measured here"
+
+
+def test_the_teacher_grids_run_what_their_figures_draw_seed_major(tmp_path):
+    from goalgan_core.methods import BEYOND_METHODS
+    from goalgan_core.study import figure_specs, teacher_ant_grid, teacher_grid
+
+    for grid, name in ((teacher_grid, "beyond01_teachers"), (teacher_ant_grid, "beyond02_teachers_ant")):
+        runs = [(r["spec"].task, r["spec"].method, r["spec"].seed) for r in grid.status(tmp_path)]
+        assert runs == [(s.task, s.method, s.seed) for s in figure_specs.spec(name).runs("quick")], name
+        seeds = [seed for _, _, seed in runs]
+        assert seeds == sorted(seeds), name  # seed-major: a grid stopped part way holds whole seeds
+    ant = {(m, s) for _, m, s in ((r["spec"].task, r["spec"].method, r["spec"].seed) for r in teacher_ant_grid.status(tmp_path))}
+    assert ant == {(m, s) for m in (*BEYOND_METHODS, "goal-gan", "uniform") for s in (0, 1, 2)}

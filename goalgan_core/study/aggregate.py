@@ -62,6 +62,13 @@ def score_matrices(finals: pd.DataFrame, methods: Sequence[str], tasks: Sequence
             tasks, n)
 
 
+def iqm(scores: Sequence[float]) -> float:
+    """rliable's interquartile mean of one method's runs on one task (no interval)."""
+    from rliable import metrics
+
+    return float(metrics.aggregate_iqm(np.asarray(scores, dtype=np.float64)[:, None]))
+
+
 def _aggregates(scores: np.ndarray) -> np.ndarray:
     from rliable import metrics
 

@@ -170,6 +170,24 @@ def _teachers(scale: str, seeds: list[int], _ant: list[int]) -> list[RunSpec]:
             for method in (*BEYOND_METHODS, *(BEYOND_VARIANTS if task == "point-nd" else ()), *TEACHER_BASELINES)]
 
 
+TEACHER_ANT_SEEDS = {"smoke": [0], "quick": [0, 1, 2], "paper": [0]}
+"""Seeds of the teachers on the Ant Maze (beyond02, ``goalgan grid teacher-ant-grid``): at
+``quick`` three, the archive's Goal GAN and uniform seeds 0-1 and a seed 2 of each; at ``paper``
+the one seed the Ant queue gives the best of them."""
+
+TEACHER_ANT_SMOKE_METHODS = ("alp-gmm", "mega")
+"""The later teachers of the smoke-scale Ant figure (one mixture teacher and MEGA: the check that
+every step runs on the Ant, at two short runs beside fig02's Goal GAN and uniform ones)."""
+
+
+def _teachers_ant(scale: str, seeds: list[int], _ant: list[int]) -> list[RunSpec]:
+    """Every later teacher (at ``smoke`` two) and both baselines on the Ant Maze, seed-major."""
+    from goalgan_core.methods import BEYOND_METHODS
+
+    teachers = TEACHER_ANT_SMOKE_METHODS if scale == "smoke" else BEYOND_METHODS
+    return [RunSpec("ant-maze", method, seed) for seed in seeds for method in (*teachers, *TEACHER_BASELINES)]
+
+
 FIGURES: dict[str, FigureSpec] = {spec.name: spec for spec in (
     FigureSpec("fig01_environments", "paper Fig. 1: the tasks", lambda *_: []),
     FigureSpec("fig02_ant_learning_curves",
@@ -192,6 +210,9 @@ FIGURES: dict[str, FigureSpec] = {spec.name: spec for spec in (
     FigureSpec("beyond01_teachers", "beyond the paper: the later teachers (ALP-GMM, Covar-GMM, RIAC, MEGA) vs "
                "Goal GAN and uniform on the point-mass tasks, rliable statistics", _teachers, TEACHER_SEEDS,
                grid="teacher-grid"),
+    FigureSpec("beyond02_teachers_ant", "beyond the paper: the later teachers vs Goal GAN and uniform on the Ant Maze, "
+               "learning curves and final scores over seeds", _teachers_ant, TEACHER_ANT_SEEDS,
+               grid="teacher-ant-grid"),
 )}
 """Notebook name -> its spec, in the order ``goalgan figures`` executes them."""
 

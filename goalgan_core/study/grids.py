@@ -56,7 +56,7 @@ GRIDS: dict[str, Grid] = {grid.name: grid for grid in (
          "the later teachers' comparison: every teacher (and on the N-dim tasks its informed variant), Goal GAN and "
          "uniform on the point-mass tasks, 5 seeds, seed-major (docs/results.md)"),
     Grid("teacher-ant-grid", teacher_ant_grid, "quick",
-         "the later teachers on the Ant Maze at the quick scale, seeds 0-2, beside Goal GAN and uniform (their "
+         "beyond02's runs: the later teachers on the Ant Maze at the quick scale, seeds 0-2, beside Goal GAN and uniform (their "
          "seed 2), seed-major"),
     Grid("ant-quick-grid", ant_quick_grid, "quick",
          "the quick-scale Ant runs of fig02 and supp08 besides Goal GAN and uniform, seeds 0-1, a method's runs "

@@ -98,7 +98,7 @@ def tables(figures_root: Path) -> dict[str, str]:
     moved = pd.read_csv(moved_path) if moved_path.exists() else pd.DataFrame()
     return {
         "point-mass": run_rows(quick, POINT_MASS, PAPER_METHODS),
-        "ant-quick": run_rows(quick, ANT, PAPER_METHODS),
+        "ant-quick": run_rows(quick, ANT, (*PAPER_METHODS, *BEYOND_METHODS)),
         "paper-budget": run_rows(paper, (*ANT, "multi-path-maze"), PAPER_METHODS),
         "teachers": teacher_pivot(quick),
         "moved": moved_table(moved),

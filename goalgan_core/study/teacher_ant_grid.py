@@ -1,8 +1,8 @@
 """The later teachers on the Ant Maze (``goalgan grid teacher-ant-grid``), where a curriculum
-matters most: ALP-GMM, Covar-GMM, RIAC and the MEGA-style selector at the quick scale and code
-profile, seeds 0-2, beside Goal GAN and uniform sampling (whose seeds 0-1 the archive holds, so
-their seed 2 runs here), seed-major. The best teacher of this grid goes to the paper-budget Ant
-queue afterwards (docs/ant.md).
+matters most: the runs of ``beyond02_teachers_ant`` (``figure_specs``: ALP-GMM, Covar-GMM, RIAC
+and the MEGA-style selector at the quick scale and code profile, seeds 0-2, beside Goal GAN and
+uniform sampling, whose seeds 0-1 the archive holds, so their seed 2 runs here), seed-major. The
+best teacher of this grid goes to the paper-budget Ant queue afterwards (docs/ant.md).
 """
 
 from __future__ import annotations
@@ -10,19 +10,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Optional
 
-from goalgan_core.methods import BEYOND_METHODS
 from goalgan_core.study import sweep
+from goalgan_core.study.figure_specs import spec as figure
 from goalgan_core.study.grid import RunSpec, Step, run_name, standing
 
 SCALE, PROFILE = "quick", "code"
-TASK = "ant-maze"
-SEEDS = (0, 1, 2)
-BASELINES = ("goal-gan", "uniform")
+FIGURE = "beyond02_teachers_ant"
 
 
 def specs() -> list[RunSpec]:
-    """Every run of the grid, seed-major: the teachers and both baselines for each seed."""
-    return [RunSpec(TASK, method, seed) for seed in SEEDS for method in (*BEYOND_METHODS, *BASELINES)]
+    """Every run of the grid, seed-major: beyond02's runs at the quick scale."""
+    return figure(FIGURE).runs(SCALE)
 
 
 def status(results: str | Path) -> list[dict]:
