@@ -135,8 +135,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
+    costs = sub.add_parser("costs", help="print what an outer iteration of each method costs (seconds, env steps), "
+                                         "measured from the stored runs of one scale, as a markdown table")
+    costs.add_argument("--results", default="results", help="results tree (default: results)")
+    costs.add_argument("--scale", default="quick", choices=SCALES)
+    costs.add_argument("--profile", default=DEFAULT_PROFILE, choices=PROFILES, help=PROFILE_HELP)
+    costs.add_argument("--tasks", nargs="+", default=["ant-maze", "free-ant"], metavar="TASK")
     for command, func in ((run, _run), (study, _study), (sweep, _sweep), (figs, _figures), (conf, _config),
-                          (grid, _grid), (rep, _reproduce), (show, _show)):
+                          (grid, _grid), (rep, _reproduce), (show, _show), (costs, _costs)):
         command.set_defaults(func=func)
     return parser
 
@@ -381,6 +387,22 @@ def _show(args: argparse.Namespace) -> int:
     cols = [c for c in ("outer_iteration", "coverage", "env_steps", "wall_time_s", "frac_low", "frac_goid",
                         "frac_high", "replay_size") if c in metrics]
     print(metrics[cols].to_string(index=False))
+    return 0
+
+
+def _costs(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from goalgan_core.study.costs import markdown, method_costs
+
+    if not (Path(args.results) / args.scale / args.profile).is_dir():
+        raise ConfigError(f"--results {args.results} holds no {args.scale}/{args.profile} runs; "
+                          "point it at a results tree (default: results)")
+    table = method_costs(args.results, args.scale, args.profile, args.tasks)
+    if table.empty:
+        raise ConfigError(f"no stored {args.scale}-scale run of {', '.join(args.tasks)} has finished an outer "
+                          "iteration after iteration 0")
+    print(markdown(table))
     return 0
 
 

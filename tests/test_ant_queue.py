@@ -66,7 +66,7 @@ def test_a_queue_past_its_deadline_starts_nothing(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_methods_own(tmp_path):
+def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_methods_own(tmp_path, capsys):
     from goalgan_core.results import RunStore
 
     for method in ("uniform", "oracle"):
@@ -80,6 +80,12 @@ def test_method_costs_split_an_iterations_steps_into_training_coverage_and_the_m
         assert table.loc[method, "coverage_steps"] == later["eval_env_steps"].mean()
         assert table.loc[method, "teacher_steps"] == later["teacher_env_steps_iter"].mean()
     assert table.loc["oracle", "teacher_steps"] > table.loc["uniform", "teacher_steps"]  # its labelling rollouts
+    capsys.readouterr()
+    assert main(["costs", "--results", str(tmp_path), "--scale", "smoke", "--tasks", "point-nd-2"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| point-nd-2 |")]
+    assert [r.split(" | ")[1] for r in rows] == ["oracle", "uniform"]  # goalgan costs prints the same table
+    assert main(["costs", "--results", str(tmp_path / "none")]) == 2  # no such tree: a one-line error
+    assert capsys.readouterr().err.count("\n") == 1
 
 
 def _fake_run(results, scale, spec, seconds, training, coverage, teacher, iterations=3):

@@ -7,13 +7,12 @@ rollouts (``eval_env_steps``) and the method's own rollouts (``teacher_env_steps
 label's and progress' labelling, the oracle's candidates, self-play's Alice). ``goalgan sweep
 --dry-run`` projects from the same seconds (``budget.projection``).
 
-Run: ``python -m goalgan_core.study.costs --scale quick [--tasks ant-maze free-ant]`` prints the
-markdown table docs/ant.md quotes.
+``goalgan costs --scale quick [--tasks ant-maze free-ant]`` prints the markdown table docs/ant.md
+quotes.
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
@@ -71,17 +70,3 @@ def markdown(table: pd.DataFrame) -> str:
         lines.append(f"| {r.task} | {r.method} | {r.runs} ({r.iterations}) | {r.s_per_iteration:.1f} | "
                      f"{r.training_steps:,.0f} | {r.coverage_steps:,.0f} | {r.teacher_steps:,.0f} |")
     return "\n".join(lines)
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--results", default="results")
-    parser.add_argument("--scale", default="quick")
-    parser.add_argument("--profile", default="code")
-    parser.add_argument("--tasks", nargs="+", default=["ant-maze", "free-ant"])
-    args = parser.parse_args(argv)
-    print(markdown(method_costs(args.results, args.scale, args.profile, args.tasks)))
-
-
-if __name__ == "__main__":
-    main()
