@@ -1,6 +1,7 @@
 """The paper-budget Ant queue (study/ant_queue.py), the per-method costs (study/costs.py) and the
 dry-run projection they feed (budget.projection)."""
 
+import json
 import time
 
 import pytest
@@ -121,6 +122,24 @@ def test_dry_run_prices_a_method_measured_at_another_scale_by_its_env_steps(tmp_
     assert rows.loc["ant-maze/oracle/seed_0", "source"] == "steps from quick"
     assert rows.loc["ant-maze/oracle/seed_0", "projected_s"] == pytest.approx(cfg.run.outer_iterations * expected)
     assert rows.loc["ant-maze/goal-gan/seed_0", "source"] == "measured here"
+
+
+def test_dry_run_prices_a_method_from_its_run_under_todays_pin_before_an_older_one(tmp_path):
+    """Seed 0 stored before the pin took 10 s an iteration, seed 1 under today's pin 2 s: seed 2's
+    projection (and the canonical recompute's of seed 0) is priced at today's 2 s."""
+    from goalgan_core.numerics import PIN
+    from goalgan_core.study.budget import dry_run
+    from goalgan_core.study.grid import RunSpec, config_of
+    from goalgan_core.study.results_tree import run_path
+
+    specs = [RunSpec("point-nd", "uniform", seed, 2) for seed in range(3)]
+    for spec, seconds, numerics in ((specs[0], 10.0, {"mode": "native"}), (specs[1], 2.0, {"mode": "pinned", "pin": PIN})):
+        _fake_run(tmp_path, "quick", spec, seconds, 1000, 100, 0)
+        manifest = run_path(tmp_path, "quick", "code", spec) / "config.json"
+        manifest.write_text(json.dumps({**json.loads(manifest.read_text()), "numerics": numerics}))
+    rows = dry_run(specs, "quick", "code", tmp_path)[0].set_index("run")
+    assert rows.loc["point-nd-2/uniform/seed_2", "projected_s"] == pytest.approx(
+        2.0 * config_of(specs[2], "quick", "code").run.outer_iterations)
 
 
 def test_the_teacher_grids_run_what_their_figures_draw_seed_major(tmp_path):

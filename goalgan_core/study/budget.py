@@ -63,13 +63,21 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
 
 
 def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
-    """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``."""
+    """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``;
+    a run computed under today's numerics pin first, since it took today's routes (a run stored
+    before the pin may have taken a slower or faster one, and the canonical recompute prices its
+    rerun)."""
+    from goalgan_core.numerics import PIN
     from goalgan_core.study.costs import run_costs
+    from goalgan_core.study.results_tree import numerics_label
 
+    paths = [(spec, run_path(out, scale, profile, spec)) for spec in specs]
+    stored = [(spec, path) for spec, path in paths if (path / "config.json").exists()]
+    today = [item for item in stored if numerics_label(item[1]) == f"pin {PIN}"]
     measured: dict[tuple[str, str], dict] = {}
-    for spec in specs:
+    for spec, path in today + stored:
         if (spec.task, spec.method) not in measured:
-            costs = run_costs(run_path(out, scale, profile, spec))
+            costs = run_costs(path)
             if costs is not None:
                 measured[(spec.task, spec.method)] = costs
     return measured
