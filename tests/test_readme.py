@@ -23,6 +23,29 @@ def test_docs_results_tables_are_what_the_committed_reports_give():
         assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
 
 
+def test_docs_fidelity_says_how_each_ablations_runs_were_computed():
+    from goalgan_core.study import results_doc
+    from goalgan_core.study.figures import repo_root
+
+    text = (repo_root() / "docs" / "fidelity.md").read_text()
+    body = text.split(results_doc.begin("ablations"))[1].split(results_doc.end("ablations"))[0].strip()
+    assert body == results_doc.ablation_rows(repo_root() / "results" / "ablations")
+
+
+def test_the_ablations_table_groups_runs_by_ablation_and_scale(tmp_path):
+    from goalgan_core.cli import main
+    from goalgan_core.study.results_doc import ablation_rows
+
+    for seed in (1, 0):
+        assert main(["run", "--env", "point-nd", "--dim", "2", "--method", "uniform", "--scale", "smoke", "--seed",
+                     str(seed), "--out", str(tmp_path / "my_switch/smoke/code/point-nd-2/uniform" / f"seed_{seed}"),
+                     "--until-iteration", "0", "--no-progress"]) == 0
+    rows = ablation_rows(tmp_path).splitlines()
+    assert len(rows) == 3  # header, rule, one row: this process computes under the pin, on the chunked route
+    assert rows[2].startswith("| my_switch | smoke | point-nd-2 | uniform | 2 | 0, 1 | pin ")
+    assert "chunked" in rows[2]
+
+
 def test_the_moved_table_sets_each_change_beside_the_seeds_spread():
     import pandas as pd
 

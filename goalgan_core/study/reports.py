@@ -122,6 +122,9 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
 
         if results_doc.update(repo_root() / "docs" / "results.md", figures_root):
             log("docs/results.md: its tables rewritten from the summaries and RECOMPUTED.csv")
+        ablations = Path(results_dir) / "ablations"
+        if ablations.is_dir() and results_doc.update_fidelity(repo_root() / "docs" / "fidelity.md", ablations):
+            log("docs/fidelity.md: its table of the ablations' numerics and routes rewritten from results/ablations")
 
 
 def read_table(path: Path) -> pd.DataFrame:

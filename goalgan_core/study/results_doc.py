@@ -1,8 +1,10 @@
 """docs/results.md's tables, generated from the committed reports (``paper_figures/SUMMARY.csv``,
 ``paper_figures/paper/SUMMARY.csv``, and ``paper_figures/RECOMPUTED.csv``: the canonical
-recompute's record of what it moved, ``canonical.MOVED``, as the last redraw found it), so that the
-numbers in the doc are the archive's: ``goalgan figures`` rewrites each table between its marker
-lines whenever it writes the reports, and a test holds the doc to what the committed files give.
+recompute's record of what it moved, ``canonical.MOVED``, as the last redraw found it), and
+docs/fidelity.md's table of how each ablation's runs were computed (from ``results/ablations/``),
+so that the numbers in the docs are the archive's: ``goalgan figures`` rewrites each table between
+its marker lines whenever it writes the reports, and a test holds the docs to what the committed
+files give.
 """
 
 from __future__ import annotations
@@ -91,6 +93,33 @@ def moved_table(moved: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def ablation_rows(ablations: Path) -> str:
+    """One row per ablation and scale of an ablations tree
+    (``<ablation>/<scale>/<profile>/<task>/<method>/seed_N``): its tasks, methods, runs and seeds,
+    and the numerics and TRPO route its runs were computed with (``results_tree.numerics_of``,
+    ``route_of``). The ablations are not part of the canonical recompute, so a reader of
+    docs/fidelity.md needs to know which computation each quoted number is."""
+    from goalgan_core.results import RunStore
+    from goalgan_core.study.results_tree import numerics_of, route_of
+
+    groups: dict[tuple[str, str], list[tuple[str, str, int, str, str]]] = {}
+    for config in sorted(Path(ablations).glob("*/*/*/*/*/seed_*/config.json")):
+        run = config.parent
+        method, task, _profile, scale, ablation = (run.parents[i].name for i in range(5))
+        manifest = RunStore(run).read_manifest()
+        groups.setdefault((ablation, scale), []).append(
+            (task, method, int(run.name.removeprefix("seed_")), numerics_of(manifest), route_of(manifest)))
+    if not groups:
+        return "(no ablation runs)"
+    lines = ["| ablation | scale | tasks | methods | runs | seeds | numerics | TRPO route |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (ablation, scale), runs in sorted(groups.items()):
+        cells = [", ".join(str(v) for v in sorted({r[i] for r in runs})) for i in range(5)]
+        lines.append(f"| {ablation} | {scale} | {cells[0]} | {cells[1]} | {len(runs)} | {cells[2]} | {cells[3]} | "
+                     f"{cells[4]} |")
+    return "\n".join(lines)
+
+
 def tables(figures_root: Path) -> dict[str, str]:
     """Each generated table of docs/results.md by name."""
     quick, paper = _summary(figures_root, "quick"), _summary(figures_root, "paper")
@@ -125,3 +154,7 @@ def rewrite(path: Path, blocks: dict[str, str], write: Callable[[Path, bytes], N
 
 def update(doc: Path, figures_root: Path) -> bool:
     return rewrite(doc, tables(figures_root))
+
+
+def update_fidelity(doc: Path, ablations: Path) -> bool:
+    return rewrite(doc, {"ablations": ablation_rows(ablations)})
