@@ -23,9 +23,10 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
                 notebook_dir: str | Path | None = None, log=print, compute: bool = True,
                 unfinished: bool = False) -> list[str]:
     """Execute the figure notebooks with papermill, computing the runs they miss unless not
-    ``compute``; ``unfinished``: notebooks that can draw runs in progress do. Returns the
-    failures (name: error). ``figure_dir`` None: ``default_figure_dir(scale)``."""
-    import papermill
+    ``compute``; ``unfinished``: notebooks that can draw runs in progress do. Where no notebook
+    has a run to compute, ``jobs`` notebooks execute at a time (``_computes_runs``); otherwise one
+    at a time, each computing ``jobs`` runs at a time. Returns the failures (name: error).
+    ``figure_dir`` None: ``default_figure_dir(scale)``."""
 
     names = list(FIGURES) if not only else list(only)
     unknown = [n for n in names if n not in FIGURES]
@@ -44,24 +45,72 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
     parameters = {"scale": scale, "results_dir": str(display_path(results_dir)),
                   "figure_dir": str(display_path(figure_dir)), "compute": compute,
                   **({"jobs": jobs} if compute else {}), **({"unfinished": True} if unfinished else {})}
+    tasks = [(name, str(notebook_dir / f"{name}.ipynb"), str(figure_dir / f"{name}.ipynb"), str(notebook_dir),
+              _declared(notebook_dir / f"{name}.ipynb", notebook_parameters(name, scale, parameters)))
+             for name in names]
+    workers = min(jobs, len(tasks)) if not _computes_runs(names, scale, parameters, results_dir) else 1
+    outcomes = {}
+    if workers <= 1:
+        for task in tasks:
+            outcomes[task[0]] = _outcome(log, *_execute(*task))
+    else:  # nothing to compute: the notebooks only draw, so they draw side by side, one kernel per worker
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            longest_first = sorted(tasks, key=lambda task: not FIGURES[task[0]].grid)  # a grid figure draws the most
+            for future in as_completed([pool.submit(_execute, *task) for task in longest_first]):
+                result = future.result()
+                outcomes[result[0]] = _outcome(log, *result)
     for name in names:
-        given = notebook_parameters(name, scale, parameters)
-        source = notebook_dir / f"{name}.ipynb"
-        executed = figure_dir / f"{name}.ipynb"
-        start = time.perf_counter()
-        try:
-            with _kernel_stderr(log):
-                papermill.execute_notebook(str(source), str(executed), cwd=str(notebook_dir),
-                                           parameters=_declared(source, given), kernel_name="python3",
-                                           progress_bar=False)
-            log(f"{name}: done in {time.perf_counter() - start:.0f} s")
-        except Exception as err:  # report every failing notebook at the end
-            failures.append(f"{name}: {str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__}")
-            log(f"{name}: FAILED after {time.perf_counter() - start:.0f} s (executed notebook kept in {figure_dir})")
-        if executed.exists():
-            settle_executed(executed)
+        if outcomes[name]:
+            failures.append(outcomes[name])
+            log(f"{name}: executed notebook kept in {figure_dir}")
+        if (figure_dir / f"{name}.ipynb").exists():
+            settle_executed(figure_dir / f"{name}.ipynb")
     write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
+
+
+def _computes_runs(names: Sequence[str], scale: str, parameters: dict, results_dir: Path) -> bool:
+    """Whether a notebook of ``names`` would compute a run: one passed ``compute`` that draws a run
+    not finished in ``results_dir``. Such notebooks run one after another, so that two never
+    compute the same run at once; notebooks that only draw run side by side."""
+    from goalgan_core.study.figure_specs import drawn_runs
+    from goalgan_core.study.results_tree import finished, run_path
+
+    computing = [n for n in names if notebook_parameters(n, scale, parameters).get("compute")]
+    return bool(computing) and any(not finished(run_path(results_dir, scale, "code", spec))
+                                   for spec in drawn_runs(scale, computing))
+
+
+def _execute(name: str, source: str, executed: str, cwd: str, parameters: dict
+             ) -> tuple[str, Optional[str], float, list[str]]:
+    """Execute one notebook with papermill (in this process or a worker): its name, the error
+    (None where it ran), its seconds, and what the kernel wrote to stderr where it failed."""
+    import papermill
+
+    held: list[str] = []
+    start = time.perf_counter()
+    try:
+        with _kernel_stderr(held.append):
+            papermill.execute_notebook(source, executed, cwd=cwd, parameters=parameters, kernel_name="python3",
+                                       progress_bar=False)
+        return name, None, time.perf_counter() - start, held
+    except Exception as err:  # report every failing notebook at the end
+        return name, str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__, \
+            time.perf_counter() - start, held
+
+
+def _outcome(log, name: str, error: Optional[str], seconds: float, held: list[str]) -> Optional[str]:
+    """Log one notebook's outcome; its failure line ('name: error'), or None."""
+    for line in held:
+        log(line)
+    if error is None:
+        log(f"{name}: done in {seconds:.0f} s")
+        return None
+    log(f"{name}: FAILED after {seconds:.0f} s")
+    return f"{name}: {error}"
 
 
 def output_dir(scale: str, figure_dir: str | Path | None = None) -> Path:
