@@ -1,12 +1,17 @@
-"""The probability of improvement's bootstrap: rliable's ``metrics.probability_of_improvement``
-(the baseline) against ``aggregate.probability_of_improvement`` (the same statistic counted at
-once), inside the same rliable stratified bootstrap (``aggregate.improvement_table``'s call).
+"""The teachers' bootstraps: rliable's statistics (the baseline) against the study's, inside the
+same rliable stratified bootstrap, for the two tables beyond01 and SUMMARY bootstrap:
 
-The teachers' notebook (beyond01) bootstraps P(X > Y) for its pairs of methods, 2000 resamples
-each over (runs x tasks) matrices; with rliable's statistic that was most of the notebook's time.
-Both run on the same matrices in one process (the shape of the teacher grid: 5 runs x 7 tasks,
-8 pairs, final coverage drawn from a fixed seed), ``--repeats`` times alternating; the figure is
-rliable's seconds over ours (medians), and the two tables must agree bit for bit.
+* P(X > Y) (``aggregate.improvement_table``): rliable's ``metrics.probability_of_improvement``
+  against ``aggregate.probability_of_improvement`` (the same statistic counted at once);
+* the aggregates (``aggregate.aggregate_table``: IQM, mean, median, optimality gap): rliable's
+  four ``metrics.aggregate_*`` against ``aggregate._aggregates``, whose IQM is
+  ``aggregate.trimmed_mean`` (scipy's trimmed mean without its per-call wrapper).
+
+The notebook bootstraps each for every method or pair, 2000 resamples over (runs x tasks)
+matrices; with rliable's statistics they were most of its time. Both run on the same matrices in
+one process (the shape of the teacher grid: 5 runs x 7 tasks, 6 methods, 8 pairs, final coverage
+drawn from a fixed seed), ``--repeats`` times alternating; each figure is rliable's seconds over
+ours (medians), and the two tables must agree bit for bit.
 
 Run: ``python benchmarks/aggregate.py [--repeats N] [--quick]``; writes benchmarks/aggregate.json
 (not with --quick, which runs one small repeat and only checks that they agree).
@@ -35,16 +40,22 @@ def matrices(runs: int, tasks: int, methods: int) -> dict[str, np.ndarray]:
     return out
 
 
-def table(data: dict, pairs, statistic, reps: int) -> tuple[float, dict]:
+def table(inputs: dict, statistic, reps: int) -> tuple[float, dict]:
+    """Seconds of ``aggregate._intervals``'s call with ``statistic``, and its points and intervals."""
     from rliable import library
 
     start = time.perf_counter()
     with global_seed(aggregate.SEED):
-        points, intervals = library.get_interval_estimates(
-            {f"{x},{y}": (data[x], data[y]) for x, y in pairs}, statistic, reps=reps,
-            random_state=np.random.RandomState(aggregate.SEED))
-    return time.perf_counter() - start, {k: (float(np.squeeze(points[k])), *map(float, np.squeeze(intervals[k])))
+        points, intervals = library.get_interval_estimates(inputs, statistic, reps=reps,
+                                                           random_state=np.random.RandomState(aggregate.SEED))
+    return time.perf_counter() - start, {k: (np.asarray(points[k]).tobytes(), np.asarray(intervals[k]).tobytes())
                                          for k in points}
+
+
+def rliable_aggregates(scores: np.ndarray) -> np.ndarray:
+    """What ``aggregate._aggregates`` computes, from rliable's four metrics."""
+    return np.array([metrics.aggregate_iqm(scores), metrics.aggregate_mean(scores),
+                     metrics.aggregate_median(scores), metrics.aggregate_optimality_gap(scores, 1.0)])
 
 
 def main() -> None:
@@ -55,18 +66,22 @@ def main() -> None:
     runs, tasks, methods, reps = (3, 3, 3, 50) if args.quick else (5, 7, 6, aggregate.REPS)
     data = matrices(runs, tasks, methods)
     pairs = [("m0", f"m{i}") for i in range(1, methods)] + [(f"m{i}", "m1") for i in range(2, methods)]
-    times = {"rliable": [], "ours": []}
-    for _ in range(1 if args.quick else args.repeats):
-        t_lib, lib = table(data, pairs, metrics.probability_of_improvement, reps)
-        t_ours, ours = table(data, pairs, aggregate.probability_of_improvement, reps)
-        if lib != ours:
-            raise SystemExit(f"the two statistics disagree: {lib} against {ours}")
-        times["rliable"].append(t_lib)
-        times["ours"].append(t_ours)
-    result = {"shape": {"runs": runs, "tasks": tasks, "pairs": len(pairs), "resamples": reps},
-              "rliable_s": statistics.median(times["rliable"]), "ours_s": statistics.median(times["ours"]),
-              "times": times, "identical": True}
-    result["speedup"] = result["rliable_s"] / result["ours_s"]
+    cases = {"probability_of_improvement": ({f"{x},{y}": (data[x], data[y]) for x, y in pairs},
+                                            metrics.probability_of_improvement, aggregate.probability_of_improvement),
+             "aggregates": (data, rliable_aggregates, aggregate._aggregates)}
+    result = {"shape": {"runs": runs, "tasks": tasks, "methods": methods, "pairs": len(pairs), "resamples": reps}}
+    for name, (inputs, baseline, ours) in cases.items():
+        times = {"rliable": [], "ours": []}
+        for _ in range(1 if args.quick else args.repeats):
+            t_lib, lib = table(inputs, baseline, reps)
+            t_ours, got = table(inputs, ours, reps)
+            if lib != got:
+                raise SystemExit(f"{name}: the two statistics disagree: {lib} against {got}")
+            times["rliable"].append(t_lib)
+            times["ours"].append(t_ours)
+        result[name] = {"rliable_s": statistics.median(times["rliable"]), "ours_s": statistics.median(times["ours"]),
+                        "times": times, "identical": True}
+        result[name]["speedup"] = result[name]["rliable_s"] / result[name]["ours_s"]
     print(json.dumps(result, indent=2))
     if not args.quick:
         (Path(__file__).parent / "aggregate.json").write_text(json.dumps(result, indent=2) + "\n")

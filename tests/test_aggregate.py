@@ -121,3 +121,21 @@ def test_the_comparison_judges_goal_gan_uniform_and_each_variant_against_its_tea
     assert ("alp-gmm-informed", "alp-gmm") in pairs and ("goal-gan", "alp-gmm-informed") in pairs
     assert set(aggregate.TASK_GROUPS["point-mass tasks (U-maze, multi-path maze, N-dim N = 2-6)"]) == \
         set(aggregate.MAZES) | set(aggregate.N_DIM)
+
+
+def test_the_trimmed_mean_is_rliables_iqm_and_scipys_trim_mean_bit_for_bit():
+    from rliable import metrics
+    from scipy.stats import trim_mean
+
+    from goalgan_core.study.aggregate import trimmed_mean
+
+    # 8 runs: the middle half by hand (0.3, 0.4, 0.5, 0.6) -> 0.45
+    assert trimmed_mean(np.array([[0.1, 0.3], [0.2, 0.4], [0.5, 0.7], [0.6, 0.9]])) == pytest.approx(0.45)
+    rng = np.random.default_rng(2)
+    for shape in ((5, 7), (3, 2), (1, 7), (50, 7)):
+        for rounded in (True, False):  # coverage is often a multiple of 1/50: many ties
+            scores = rng.uniform(0, 1, size=shape)
+            scores = np.round(scores * 50) / 50 if rounded else scores
+            assert trimmed_mean(scores) == metrics.aggregate_iqm(scores) == trim_mean(scores, 0.25, axis=None)
+    curves = rng.uniform(0, 1, size=(35, 11))  # the sample-efficiency curves: runs x points, over axis 0
+    assert np.array_equal(trimmed_mean(curves, axis=0), trim_mean(curves, 0.25, axis=0))

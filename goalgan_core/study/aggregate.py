@@ -69,10 +69,26 @@ def iqm(scores: Sequence[float]) -> float:
     return float(metrics.aggregate_iqm(np.asarray(scores, dtype=np.float64)[:, None]))
 
 
+def trimmed_mean(scores: np.ndarray, axis: int | None = None) -> np.ndarray:
+    """``scipy.stats.trim_mean(scores, 0.25, axis)``, rliable's IQM (``aggregate_iqm`` is
+    ``trim_mean(scores, 0.25, axis=None)``), with the same bits: scipy's function as its
+    axis/nan-policy wrapper calls it (the reduced axis moved last, raveled where ``axis`` is None,
+    then the wrapped function over axis -1), without the wrapper's per-call signature inspection,
+    which costs several times the trimmed mean itself on the small arrays the bootstrap passes
+    it 2000 times per method (half of the teachers' notebook; ``benchmarks/aggregate.py`` times
+    both and tests/test_aggregate.py holds the bits on random and tied scores). The scores hold
+    no NaN (coverage), which is all the wrapper would treat otherwise."""
+    from scipy.stats import trim_mean
+
+    scores = np.asarray(scores, dtype=np.float64)
+    moved = scores.ravel() if axis is None else np.moveaxis(scores, axis, -1)
+    return trim_mean.__wrapped__(moved, 0.25, axis=-1)
+
+
 def _aggregates(scores: np.ndarray) -> np.ndarray:
     from rliable import metrics
 
-    return np.array([metrics.aggregate_iqm(scores), metrics.aggregate_mean(scores),
+    return np.array([trimmed_mean(scores), metrics.aggregate_mean(scores),
                      metrics.aggregate_median(scores), metrics.aggregate_optimality_gap(scores, 1.0)])
 
 
@@ -146,8 +162,6 @@ def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence
     the same iterations, and a point beyond a run's last step would have no value), and a run's
     coverage at f * budget is that of its last outer iteration whose env steps do not exceed it
     (its first iteration's where none does)."""
-    from scipy.stats import trim_mean
-
     if x not in CURVE_AXES:
         raise ValueError(f"x={x!r}: choose one of {', '.join(CURVE_AXES)}")
     used = {}
@@ -167,7 +181,7 @@ def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence
                               for k, r in used.items() if k[:2] == (task, method)]) for task in tasks]
         curves[method] = np.stack(per_task, axis=1)  # runs x tasks x points
     # rliable's aggregate_iqm (scipy's 25% trimmed mean of all runs of all tasks), for every point at once
-    return _intervals(curves, lambda s: trim_mean(s.reshape(-1, s.shape[-1]), 0.25, axis=0))
+    return _intervals(curves, lambda s: trimmed_mean(s.reshape(-1, s.shape[-1]), axis=0))
 
 
 TEACHER_COMPARISON = ("goal-gan", *BEYOND_METHODS, *BEYOND_VARIANTS, "uniform")

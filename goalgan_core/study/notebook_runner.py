@@ -23,9 +23,10 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
                 notebook_dir: str | Path | None = None, log=print, compute: bool = True,
                 unfinished: bool = False) -> list[str]:
     """Execute the figure notebooks with papermill, computing the runs they miss unless not
-    ``compute``; ``unfinished``: notebooks that can draw runs in progress do. Where no notebook
-    has a run to compute, ``jobs`` notebooks execute at a time (``_computes_runs``); otherwise one
-    at a time, each computing ``jobs`` runs at a time. Returns the failures (name: error).
+    ``compute``; ``unfinished``: notebooks that can draw runs in progress do; then the reports
+    (``write_reports``). Where no notebook has a run to compute, ``jobs`` notebooks and the
+    reports execute at a time (``_computes_runs``); otherwise one at a time, each notebook
+    computing ``jobs`` runs at a time. Returns the failures (name: error).
     ``figure_dir`` None: ``default_figure_dir(scale)``."""
 
     names = list(FIGURES) if not only else list(only)
@@ -48,27 +49,32 @@ def run_figures(scale: str = "quick", only: Optional[Sequence[str]] = None, jobs
     tasks = [(name, str(notebook_dir / f"{name}.ipynb"), str(figure_dir / f"{name}.ipynb"), str(notebook_dir),
               _declared(notebook_dir / f"{name}.ipynb", notebook_parameters(name, scale, parameters)))
              for name in names]
-    workers = min(jobs, len(tasks)) if not _computes_runs(names, scale, parameters, results_dir) else 1
+    workers = min(jobs, len(tasks) + 1) if not _computes_runs(names, scale, parameters, results_dir) else 1
     outcomes = {}
     if workers <= 1:
         for task in tasks:
             outcomes[task[0]] = _outcome(log, *_execute(*task))
-    else:  # nothing to compute: the notebooks only draw, so they draw side by side, one kernel per worker
+        write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
+    else:  # nothing to compute: the notebooks only draw, so they and the reports (read from the runs, not
+        # from the figures) go side by side, one kernel per worker
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             longest_first = sorted(tasks, key=lambda task: not FIGURES[task[0]].grid)  # a grid figure draws the most
-            for future in as_completed([pool.submit(_execute, *task) for task in longest_first]):
+            futures = [pool.submit(_execute, *task) for task in longest_first]
+            reports = pool.submit(_reports, results_dir, scale, figure_dir, bool(only))
+            for future in as_completed(futures):
                 result = future.result()
                 outcomes[result[0]] = _outcome(log, *result)
+            for line in reports.result():
+                log(line)
     for name in names:
         if outcomes[name]:
             failures.append(outcomes[name])
             log(f"{name}: executed notebook kept in {figure_dir}")
         if (figure_dir / f"{name}.ipynb").exists():
             settle_executed(figure_dir / f"{name}.ipynb")
-    write_reports(results_dir, scale, figure_dir, log, merge=bool(only))
     return failures
 
 
@@ -100,6 +106,13 @@ def _execute(name: str, source: str, executed: str, cwd: str, parameters: dict
     except Exception as err:  # report every failing notebook at the end
         return name, str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__, \
             time.perf_counter() - start, held
+
+
+def _reports(results_dir: Path, scale: str, figure_dir: Path, merge: bool) -> list[str]:
+    """``write_reports`` in a worker: the lines it logged."""
+    lines: list[str] = []
+    write_reports(results_dir, scale, figure_dir, lines.append, merge=merge)
+    return lines
 
 
 def _outcome(log, name: str, error: Optional[str], seconds: float, held: list[str]) -> Optional[str]:

@@ -91,8 +91,8 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     from goalgan_core.study.aggregate import aggregate_markdown
     from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
 
-    report = reproduction_table(results_dir, scale)
     runs = {profile: scan_runs(results_dir, scale, profile) for profile in ("code", "supplement")}
+    report = reproduction_table(results_dir, scale, runs=runs)
     summaries = [summary_table(metrics, profile) for profile, metrics in runs.items() if not metrics.empty]
     summary = (pd.concat(summaries, ignore_index=True) if summaries
                else pd.DataFrame(columns=SUMMARY_KEY + SUMMARY_COLUMNS))

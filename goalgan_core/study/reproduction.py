@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -277,13 +277,15 @@ REPORT_KEY = ["check", "N", "profile"]
 """What names one row of the reproduction table: a target (check and dimension) under a profile."""
 
 
-def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code")) -> pd.DataFrame:
+def reproduction_table(results: Path, scale: str, profiles: Sequence[str] = ("supplement", "code"),
+                       runs: Optional[dict[str, pd.DataFrame]] = None) -> pd.DataFrame:
     """One row per target and profile: the paper's columns (check, env, method, N, iteration,
     paper, tol), then ours: the measured text, the low-noise mean of the last ``LAST``
     iterations (last), whether the first is within tolerance (ok) and whether the results tree
-    held runs for it (measured)."""
+    held runs for it (measured). ``runs``: each profile's ``scan_runs``, where the caller has
+    read them already (``reports.write_reports`` reads them once for both reports)."""
     targets = paper_targets()
-    runs = {p: scan_runs(results, scale, p) for p in profiles}
+    runs = {p: runs[p] if runs is not None and p in runs else scan_runs(results, scale, p) for p in profiles}
     rows = []
     for _, row in targets.iterrows():
         simple = row["check"] != "M1" and "|" not in str(row["iteration"])

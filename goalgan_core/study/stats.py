@@ -58,13 +58,23 @@ def bootstrap_ci(scores: np.ndarray, statistic=np.mean, reps: int = REPS, ci: fl
     point = statistic(scores, axis=0)
     if scores.shape[0] < 2:
         return point, point.copy(), point.copy()
-    from rliable import library
+    key = (scores.tobytes(), scores.shape, statistic, reps, ci, random_state)
+    if key not in _INTERVALS:  # the reports ask for a third of theirs twice (a final value in both)
+        from rliable import library
 
-    with global_seed(random_state):
-        _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0), reps=reps,
-                                                      confidence_interval_size=ci,
-                                                      random_state=np.random.RandomState(random_state))
-    return point, intervals["scores"][0], intervals["scores"][1]
+        with global_seed(random_state):
+            _, intervals = library.get_interval_estimates({"scores": scores}, lambda x: statistic(x, axis=0),
+                                                          reps=reps, confidence_interval_size=ci,
+                                                          random_state=np.random.RandomState(random_state))
+        _INTERVALS[key] = (intervals["scores"][0], intervals["scores"][1])
+    lower, upper = _INTERVALS[key]
+    return point, lower.copy(), upper.copy()
+
+
+_INTERVALS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+"""``bootstrap_ci``'s intervals by their inputs: a seeded bootstrap of the same scores gives the
+same interval, so a second request (REPRODUCTION and SUMMARY both state a run set's final
+coverage) reads the first's."""
 
 
 MIN_SEEDS_FOR_CI = 5
