@@ -81,7 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     figs = sub.add_parser("figures", help="run every figure notebook (papermill) into paper_figures/, and REPRODUCTION.md")
     figs.add_argument("--scale", default="quick", choices=SCALES, help="budget of the runs the figures use")
     figs.add_argument("--only", default=None, help="comma-separated notebook names, e.g. fig06_ndim_coverage")
-    figs.add_argument("--jobs", type=int, default=2, help="runs computed in parallel when missing")
+    figs.add_argument("--jobs", type=int, default=2,
+                      help="runs computed in parallel when missing; notebooks executed in parallel when none is")
     figs.add_argument("--results", default="results", help="results tree (reused and resumed)")
     figs.add_argument("--no-compute", action="store_true", help="only re-plot from the runs in --results")
     figs.add_argument("--unfinished", action="store_true",
