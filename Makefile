@@ -28,7 +28,7 @@ test: venv
 SPOT_CHECK ?= $(RESULTS)/quick/code/point-maze/goal-gan/seed_0
 figures: venv
 	$(VENV)/bin/goalgan figures --scale $(SCALE) --jobs $(JOBS) --results $(RESULTS)
-	-$(VENV)/bin/goalgan reproduce --reference $(RESULTS) --no-progress
+	-$(VENV)/bin/goalgan reproduce --reference $(RESULTS) --jobs $(JOBS) --no-progress
 	-$(VENV)/bin/goalgan reproduce $(SPOT_CHECK) --until-iteration 1 --no-progress
 
 # the paper-scale figures that have paper-budget runs (docs/ant.md), redrawn into paper_figures/paper/

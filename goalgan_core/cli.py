@@ -4,6 +4,7 @@ run's metrics. Any user error prints one line ``goalgan: error: ...`` and exits 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -133,6 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="compare the first K outer iterations only (a spot check)")
     rep.add_argument("--out", default=None,
                      help="where the recomputed runs go (default: temporary directories); one subfolder per run")
+    rep.add_argument("--jobs", type=int, default=1, help="runs recomputed at a time, one process each (default 1)")
     rep.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     show = sub.add_parser("show", help="print the metrics of a run directory")
     show.add_argument("run_dir")
@@ -368,12 +370,24 @@ def _reproduce(args: argparse.Namespace) -> int:
     until = getattr(args, "until_iteration", None)  # ant-queue has no --until-iteration
     if until is not None and until < 0:
         raise ConfigError(f"--until-iteration {until} must be >= 0")
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs {args.jobs} must be >= 1")
+    outs = [None if args.out is None else Path(args.out) / "_".join(run.resolve().parts[-5:]) for run in runs]
     differ = 0
-    for run in runs:
-        out = None if args.out is None else Path(args.out) / "_".join(run.resolve().parts[-5:])
-        verdict = reproduce(run, out, progress=not args.no_progress, until_iteration=args.until_iteration)
-        print(f"{run}: {verdict} (recomputed run: {verdict.out_dir})", flush=True)
-        differ += verdict.first_difference is not None
+    with contextlib.ExitStack() as stack:
+        if args.jobs == 1 or len(runs) == 1:
+            verdicts = (reproduce(run, out, progress=not args.no_progress, until_iteration=until)
+                        for run, out in zip(runs, outs))
+        else:  # one process per run (spawned: each pins its kernels as a fresh goalgan process does), in order
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            pool = stack.enter_context(ProcessPoolExecutor(min(args.jobs, len(runs)),
+                                                           mp_context=multiprocessing.get_context("spawn")))
+            verdicts = pool.map(reproduce, runs, outs, [False] * len(runs), [until] * len(runs))
+        for run, verdict in zip(runs, verdicts):
+            print(f"{run}: {verdict} (recomputed run: {verdict.out_dir})", flush=True)
+            differ += verdict.first_difference is not None
     if len(runs) > 1:
         print(f"reproduced {len(runs)} runs: {len(runs) - differ} identical, {differ} differ")
     return 0 if differ == 0 else 1

@@ -118,6 +118,9 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
     assert main(["reproduce", str(run), "--out", str(tmp_path / "again"), "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "same numerics (" in out and "identical: the metrics of outer iterations 0-4 match bit for bit" in out
+    import shutil
+
+    shutil.copytree(run, tmp_path / "unaltered")
     store = RunStore(run)  # a stored run from "another machine": coverage differs from iteration 3
     rows = store.read_metrics().to_dict("records")
     rows[3]["coverage"] += 1e-12
@@ -125,6 +128,12 @@ def test_reproduce_recomputes_a_run_bit_for_bit_and_names_the_first_differing_it
     assert main(["reproduce", str(run), "--no-progress"]) == 1
     out = capsys.readouterr().out
     assert "differs from outer iteration 3 on (of 0-4): coverage" in out and "on the same kind of machine" in out
+    # two runs side by side (--jobs 2, one spawned process each): each verdict as alone, in the order given
+    assert main(["reproduce", str(run), str(tmp_path / "unaltered"), "--jobs", "2", "--no-progress"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith(f"{run}: ") and "differs from outer iteration 3 on" in lines[0]
+    assert lines[1].startswith(f"{tmp_path / 'unaltered'}: ") and "identical" in lines[1]
+    assert lines[2] == "reproduced 2 runs: 1 identical, 1 differ"
 
 
 @pytest.mark.slow
