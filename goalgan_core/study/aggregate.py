@@ -75,9 +75,9 @@ def trimmed_mean(scores: np.ndarray, axis: int | None = None) -> np.ndarray:
     axis/nan-policy wrapper calls it (the reduced axis moved last, raveled where ``axis`` is None,
     then the wrapped function over axis -1), without the wrapper's per-call signature inspection,
     which costs several times the trimmed mean itself on the small arrays the bootstrap passes
-    it 2000 times per method (half of the teachers' notebook; ``benchmarks/aggregate.py`` times
-    both and tests/test_aggregate.py holds the bits on random and tied scores). The scores hold
-    no NaN (coverage), which is all the wrapper would treat otherwise."""
+    it 2000 times per method (``benchmarks/aggregate.py`` times the aggregates both ways;
+    tests/test_aggregate.py holds the bits on random and tied scores). The scores hold no NaN
+    (coverage), which is all the wrapper would treat otherwise."""
     from scipy.stats import trim_mean
 
     scores = np.asarray(scores, dtype=np.float64)
