@@ -214,6 +214,47 @@ def test_below_five_seeds_a_verdict_says_how_many_seeds_or_seed_pairs_hold():
     assert "goal-gan > sagg-riac holds (0.50 vs 0.40), 3 of 4 seed pairs, margin +0.10" in text
 
 
+def test_a_check_that_tells_no_method_of_its_task_apart_is_not_informative():
+    import pandas as pd
+
+    from goalgan_core.study.reproduction import _measure, paper_targets, seed_values, seed_verdict
+
+    targets = paper_targets().set_index("check")
+
+    def target(check, iteration):
+        row = targets.loc[check].rename(check).to_frame().T.reset_index(names="check").iloc[0]
+        row["iteration"] = str(iteration)
+        return row
+
+    def finals(env, values):  # one seed per method, its coverage at iteration 0 and 40
+        return pd.DataFrame([{"env": env, "method": m, "dim": float("nan"), "seed": 0, "outer_iteration": i,
+                              "coverage": c if i else 0.0} for m, c in values.items() for i in (0, 40)])
+
+    # F3a: Free Ant uniform against the paper's 0.07 (tolerance 0.06). Where Goal GAN is as low as
+    # uniform, any method would meet it; where Goal GAN is at the paper's 0.79, uniform's 0.04 is a result
+    f3a = target("F3a", 40)
+    low = finals("free-ant", {"uniform": 0.04, "goal-gan": 0.12})  # 0.12 is within 0.06 of 0.07
+    assert seed_verdict(f3a, seed_values(low, f3a), low) == "not informative at this scale"
+    apart = finals("free-ant", {"uniform": 0.04, "goal-gan": 0.79})
+    assert seed_verdict(f3a, seed_values(apart, f3a), apart) == "yes (1 seed)"
+    alone = finals("free-ant", {"uniform": 0.04})  # one method's runs tell nothing of the others
+    assert seed_verdict(f3a, seed_values(alone, f3a), alone) == "yes (1 seed)"
+
+    # A3 is every method's coverage at the start: alike by design, so judged as a value
+    a3 = target("A3", 0)
+    start = finals("ant-maze", {"uniform": 0.5, "goal-gan": 0.5})
+    start["coverage"] = 0.18
+    assert seed_verdict(a3, seed_values(start, a3), start) != "not informative at this scale"
+
+    # F4: self-play within 0.05 of Goal GAN. With every curve of the task within 0.05 of every other the
+    # check tells nothing apart; once uniform's curve is 0.30 below, the same two curves are a result
+    f4 = target("F4", 40)
+    flat = finals("free-ant", {"goal-gan": 0.06, "self-play": 0.04, "uniform": 0.02})
+    assert _measure(flat, f4)[2] == "not informative at this scale"
+    spread = finals("free-ant", {"goal-gan": 0.36, "self-play": 0.34, "uniform": 0.06})
+    assert _measure(spread, f4)[2] == "yes (1 seed)"
+
+
 def test_the_oracle_gap_is_stated_per_outer_iteration_and_per_training_env_step():
     import pandas as pd
 

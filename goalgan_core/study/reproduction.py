@@ -89,11 +89,21 @@ def _pairs_note(a: dict[int, pd.Series], b: dict[int, pd.Series], rel: str, tol:
     return f"{held} of {len(margins)} seed pair{'s' if len(margins) > 1 else ''}, margin {np.mean(margins):+.2f}"
 
 
-def not_informative(metrics: pd.DataFrame, wanted: int, tol: float) -> bool:
-    """Whether no check of a row can tell methods apart at the scale its runs have: every curve of
-    the task (every method, every seed) stays within the row's tolerance of 0 up to ``wanted``."""
-    upto = metrics[metrics["outer_iteration"] <= wanted]
-    return bool(len(upto)) and float(upto["coverage"].max()) <= tol
+def tells_no_method_apart(task: pd.DataFrame, wanted: int, tol: float, target: float | None = None) -> bool:
+    """Whether a check cannot tell the methods of its task apart at the scale its runs have, so
+    that meeting it says nothing: with a ``target`` (a value row), every method's mean over its
+    seeds at ``wanted`` (or the last iteration each seed reached) is within ``tol`` of it, so any
+    method would meet it; without one (a comparison of two curves), every method's mean curve stays
+    within ``tol`` of every other's at each iteration up to ``wanted``. Needs two methods' runs."""
+    upto = task[task["outer_iteration"] <= wanted]
+    methods = sorted(upto["method"].unique()) if len(upto) else []
+    if len(methods) < 2:
+        return False
+    if target is not None:
+        finals = upto.sort_values("outer_iteration").groupby(["method", "seed"]).tail(1)
+        return bool((np.abs(finals.groupby("method")["coverage"].mean() - target) <= tol).all())
+    curves = pd.concat({m: _mean_curve(upto, m) for m in methods}, axis=1).dropna()
+    return bool(len(curves)) and bool(((curves.max(axis=1) - curves.min(axis=1)) <= tol).all())
 
 
 def _per_step_gap(metrics: pd.DataFrame, a: str, b: str, wanted: int) -> str:
@@ -139,7 +149,7 @@ def _compare(metrics: pd.DataFrame, row: pd.Series) -> tuple[str, float | None, 
         text = (f"per outer iteration: largest gap {gap.max():.2f} (at iter {int(gap.idxmax())}) over iterations "
                 f"0-{int(common.max())}; {spec[0]} >= {spec[1]} at {100 * above:.0f}% of them"
                 + _per_step_gap(metrics, *spec, wanted))
-        if not_informative(metrics[metrics["method"].isin(spec)], wanted, tol):
+        if tells_no_method_apart(metrics, wanted, tol):
             return text, None, "not informative at this scale"
         return text, None, ("yes" if gap.max() <= tol else "no") + _seeds_mark(seeds)
     curves = {m: _mean_curve(metrics, m) for m in {m for a, _, b in spec for m in (a, b)}}
@@ -241,8 +251,8 @@ def seed_values(metrics: pd.DataFrame, row: pd.Series) -> np.ndarray:
 def seed_verdict(row: pd.Series, values: np.ndarray, metrics: pd.DataFrame) -> str | None:
     """A value row's verdict below ``MIN_SEEDS_FOR_CI`` seeds, as far as its seeds hold: 'yes (1
     seed)', or 'yes' / 'no' / 'mixed' with how many seeds are within the tolerance; 'not
-    informative at this scale' where every run of the task stays within the tolerance of 0 (the
-    target then tells nothing apart). None from ``MIN_SEEDS_FOR_CI`` seeds on (the interval's
+    informative at this scale' where every method of the task would meet the target
+    (``tells_no_method_apart``; not for A3, the row of every method). None from ``MIN_SEEDS_FOR_CI`` seeds on (the interval's
     verdict stands)."""
     if not len(values) or pd.isna(row["tolerance"]):
         return None
@@ -250,7 +260,7 @@ def seed_verdict(row: pd.Series, values: np.ndarray, metrics: pd.DataFrame) -> s
     task = metrics[metrics["env"] == row["env"]]
     if pd.notna(row["dim"]) and "dim" in task:
         task = task[task["dim"] == int(row["dim"])]
-    if target <= tol and not_informative(task, int(row["iteration"]), tol):
+    if row["method"] != "all" and tells_no_method_apart(task, int(row["iteration"]), tol, target):
         return "not informative at this scale"
     if len(values) >= MIN_SEEDS_FOR_CI:
         return None
@@ -332,8 +342,9 @@ def reproduction_markdown(table: pd.DataFrame, scale: str) -> str:
              "instead of one ('-': not computed for the row, or its runs are not in the results tree). 'ok?' = "
              "the first value within the tolerance of the target (M1: every seed's best within it of 1.0); below 5 "
              "seeds, how many seeds are (a single seed's verdict says '(1 seed)'), and an ordering step how many "
-             "seed pairs it holds on; 'not informative at this scale' where every run of the task stays within the "
-             "tolerance of 0, so the check tells nothing apart. A5 and F4 compare the curves per outer iteration "
+             "seed pairs it holds on; 'not informative at this scale' where the check tells no method of the task "
+             "apart (every method's mean within the tolerance of the paper's value; A5 and F4: every method's "
+             "curve within the tolerance of every other's). A5 and F4 compare the curves per outer iteration "
              "(the paper's axis; their verdict) and per training env step. A shorter budget than the paper's is "
              "the usual reason for 'no'.", "",
              f"| check | env | method | N | iteration | paper | tol | {head} |",
