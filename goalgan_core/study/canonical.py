@@ -151,7 +151,8 @@ def record_move(results: str | Path, spec: RunSpec, stored: Path, recomputed: Pa
     table = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=MOVED_COLUMNS)
     key = ["scale", "profile", "task", "method", "seed"]
     same = (table[key].astype(str) == pd.Series({k: str(row[k]) for k in key})).all(axis=1)
-    table = pd.concat([table[~same], pd.DataFrame([row])], ignore_index=True)
+    kept = table[~same]  # an empty table is not concatenated (pandas would drop its column dtypes)
+    table = pd.concat([kept, pd.DataFrame([row])], ignore_index=True) if len(kept) else pd.DataFrame([row])
     table = table.sort_values(key).reset_index(drop=True)[list(MOVED_COLUMNS)]
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(path, table.to_csv(index=False).encode())
