@@ -272,3 +272,16 @@ def test_the_oracle_gap_is_stated_per_outer_iteration_and_per_training_env_step(
     text, _, ok = _measure(pd.DataFrame(rows), a5)
     assert text.startswith("per outer iteration: largest gap 0.28 (at iter 210)")  # (100 - 60) * 210 / 30000
     assert "per training env step: largest gap 0.00" in text and ok == "no (1 seed)"
+
+
+def test_a_runs_numerics_name_its_pin_and_the_iteration_a_later_pin_took_over():
+    from goalgan_core.study.results_tree import numerics_of
+
+    pinned = {"mode": "pinned", "env": {}}
+    assert numerics_of({"numerics": None}) == "native"  # stored before the pin
+    assert numerics_of({"numerics": pinned}) == "pin 1"  # pin 1 recorded no version
+    assert numerics_of({"numerics": {**pinned, "pin": 2}}) == "pin 2"
+    resumed = [{"from_outer_iteration": 167, "numerics": pinned},  # resumed under pin 1: no change
+               {"from_outer_iteration": 171, "numerics": {**pinned, "pin": 2}},
+               {"from_outer_iteration": 200, "numerics": {**pinned, "pin": 2}}]
+    assert numerics_of({"numerics": pinned, "resumed": resumed}) == "pin 1, pin 2 from iteration 171"

@@ -31,11 +31,12 @@ def paper_curves() -> pd.DataFrame:
 
 def scan_runs(results: Path, scale: str, profile: str) -> pd.DataFrame:
     """Metrics of every finished run stored under ``<results>/<scale>/<profile>/`` with task, env,
-    dim, method and seed columns (``results_tree.load_runs``)."""
+    dim, method and seed columns and each run's ``run_dir`` (``results_tree.load_runs``; SUMMARY
+    reads each run's numerics from it)."""
     from goalgan_core.study.results_tree import load_runs
 
     metrics = load_runs(results, scale, profile, finished_only=True)
-    return metrics.drop(columns=["scale", "profile", "finished", "run_dir"]) if not metrics.empty else metrics
+    return metrics.drop(columns=["scale", "profile", "finished"]) if not metrics.empty else metrics
 
 
 LAST = 10

@@ -67,9 +67,20 @@ def finished(run_dir: str | Path, total: Optional[int] = None) -> bool:
 
 
 def numerics_of(manifest: dict) -> str:
-    """'pin N', or 'native' for a run stored without the pin."""
+    """'pin N', or 'native' for a run stored without the pin. A pinned run that records no version
+    ran under pin 1 (the version came with pin 2); a run that went on under a later pin
+    (``numerics.upgrades``) says from which outer iteration: 'pin 1, pin 2 from iteration 167'."""
     recorded = manifest.get("numerics") or {}
-    return f"pin {recorded.get('pin')}" if recorded.get("mode") == "pinned" else "native"
+    if recorded.get("mode") != "pinned":
+        return "native"
+    pin = recorded.get("pin", 1)
+    label = f"pin {pin}"
+    for resumed in manifest.get("resumed") or []:
+        later = resumed.get("numerics") or {}
+        if later.get("mode") == "pinned" and later.get("pin", 1) > pin:
+            pin = later.get("pin", 1)
+            label += f", pin {pin} from iteration {resumed['from_outer_iteration']}"
+    return label
 
 
 def route_of(manifest: dict) -> str:
