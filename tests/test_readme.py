@@ -23,6 +23,15 @@ def test_docs_results_tables_are_what_the_committed_reports_give():
         assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
 
 
+def test_docs_ant_table_of_the_paper_budget_seeds_is_what_the_committed_report_gives():
+    from goalgan_core.study import results_doc
+    from goalgan_core.study.figures import repo_root
+
+    text = (repo_root() / "docs" / "ant.md").read_text()
+    body = text.split(results_doc.begin("ant-paper-seeds"))[1].split(results_doc.end("ant-paper-seeds"))[0].strip()
+    assert body == results_doc.ant_seed_rows(repo_root() / "paper_figures")
+
+
 def test_docs_fidelity_says_how_each_ablations_runs_were_computed():
     from goalgan_core.study import results_doc
     from goalgan_core.study.figures import repo_root

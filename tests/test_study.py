@@ -285,3 +285,36 @@ def test_a_runs_numerics_name_its_pin_and_the_iteration_a_later_pin_took_over():
                {"from_outer_iteration": 171, "numerics": {**pinned, "pin": 2}},
                {"from_outer_iteration": 200, "numerics": {**pinned, "pin": 2}}]
     assert numerics_of({"numerics": pinned, "resumed": resumed}) == "pin 1, pin 2 from iteration 171"
+
+
+def test_each_paper_budget_ant_seed_is_read_against_the_papers_curve():
+    import numpy as np
+    import pandas as pd
+
+    from goalgan_core.study.reports import ant_seed_table
+    from goalgan_core.study.reproduction import paper_curves
+
+    curves = paper_curves()
+
+    def paper(method, panel):
+        rows = curves[(curves["env"] == "ant-maze") & (curves["panel"] == panel) & (curves["method"] == method)]
+        return lambda i: float(np.interp(i, rows["outer_iteration"], rows["coverage"]))
+
+    # Goal GAN 0.1 above the paper's curve at every iteration, to 300; the oracle on its curve, to 214
+    goal_gan, oracle = paper("goal-gan", "baselines"), paper("oracle", "ablations")
+    rows = [{"task": "ant-maze", "method": "goal-gan", "seed": 1, "outer_iteration": i, "coverage": goal_gan(i) + 0.1}
+            for i in range(301)]
+    rows += [{"task": "ant-maze", "method": "oracle", "seed": 0, "outer_iteration": i, "coverage": oracle(i)}
+             for i in range(215)]
+    table = ant_seed_table(pd.DataFrame(rows)).set_index("method")
+    assert list(table.index) == ["goal-gan", "oracle"]  # Fig. 2's legend order
+    gg = table.loc["goal-gan"]
+    assert gg["apart"] == "0.100"
+    assert gg["coverage at 50 / 150 / 300"] == " / ".join(f"{goal_gan(i) + 0.1:.2f}" for i in (50, 150, 300))
+    assert gg["paper at 50 / 150 / 300"] == " / ".join(f"{goal_gan(i):.2f}" for i in (50, 150, 300))
+    assert gg["last 10"] == f"{np.mean([goal_gan(i) + 0.1 for i in range(291, 301)]):.2f}"
+    assert gg["numerics"] == "-"  # not read from a results tree
+    ora = table.loc["oracle"]
+    assert ora["apart"] == "0.000"
+    assert ora["coverage at 50 / 150 / 300"].endswith(f"{oracle(214):.2f} at 214")  # the run's last, marked
+    assert ora["paper at 50 / 150 / 300"].endswith(f"{oracle(214):.2f} at 214")  # read at the same iteration

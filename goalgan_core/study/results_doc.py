@@ -1,10 +1,11 @@
-"""docs/results.md's tables, generated from the committed reports (``paper_figures/SUMMARY.csv``,
-``paper_figures/paper/SUMMARY.csv``, and ``paper_figures/RECOMPUTED.csv``: the canonical
-recompute's record of what it moved, ``canonical.MOVED``, as the last redraw found it), and
-docs/fidelity.md's table of how each ablation's runs were computed (from ``results/ablations/``),
-so that the numbers in the docs are the archive's: ``goalgan figures`` rewrites each table between
-its marker lines whenever it writes the reports, and a test holds the docs to what the committed
-files give.
+"""The docs' generated tables: docs/results.md's from the committed reports
+(``paper_figures/SUMMARY.csv``, ``paper_figures/paper/SUMMARY.csv``, and
+``paper_figures/RECOMPUTED.csv``: the canonical recompute's record of what it moved,
+``canonical.MOVED``, as the last redraw found it), docs/ant.md's table of the paper-budget Ant
+seeds (``paper_figures/paper/ANT_SEEDS.csv``), and docs/fidelity.md's table of how each
+ablation's runs were computed (from ``results/ablations/``), so that the numbers in the docs are
+the archive's: ``goalgan figures`` rewrites each table between its marker lines whenever it
+writes the reports, and a test holds the docs to what the committed files give.
 """
 
 from __future__ import annotations
@@ -154,6 +155,22 @@ def rewrite(path: Path, blocks: dict[str, str], write: Callable[[Path, bytes], N
 
 def update(doc: Path, figures_root: Path) -> bool:
     return rewrite(doc, tables(figures_root))
+
+
+def ant_seed_rows(figures_root: Path) -> str:
+    """docs/ant.md's table of the paper-budget Ant runs, one row per finished seed against the
+    paper's curve: ``paper_figures/paper/ANT_SEEDS.csv`` (``reports.ant_seed_table``) as markdown."""
+    path = Path(figures_root) / "paper" / "ANT_SEEDS.csv"
+    if not path.exists():
+        return "(no finished paper-budget Ant run)"
+    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    lines = ["| " + " | ".join(table.columns) + " |", "|" + " --- |" * len(table.columns)]
+    lines += ["| " + " | ".join(row) + " |" for row in table.itertuples(index=False)]
+    return "\n".join(lines) if len(table) else "(no finished paper-budget Ant run)"
+
+
+def update_ant(doc: Path, figures_root: Path) -> bool:
+    return rewrite(doc, {"ant-paper-seeds": ant_seed_rows(figures_root)})
 
 
 def update_fidelity(doc: Path, ablations: Path) -> bool:
