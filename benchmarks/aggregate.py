@@ -29,6 +29,7 @@ import goalgan_core  # noqa: F401  (the numerics pin before numpy loads)
 import numpy as np
 from rliable import metrics
 
+from goalgan_core.numerics import cpu_kind
 from goalgan_core.study import aggregate
 from goalgan_core.study.stats import global_seed
 
@@ -69,7 +70,8 @@ def main() -> None:
     cases = {"probability_of_improvement": ({f"{x},{y}": (data[x], data[y]) for x, y in pairs},
                                             metrics.probability_of_improvement, aggregate.probability_of_improvement),
              "aggregates": (data, rliable_aggregates, aggregate._aggregates)}
-    result = {"shape": {"runs": runs, "tasks": tasks, "methods": methods, "pairs": len(pairs), "resamples": reps}}
+    result = {"shape": {"runs": runs, "tasks": tasks, "methods": methods, "pairs": len(pairs), "resamples": reps},
+              "cpu": cpu_kind()}
     for name, (inputs, baseline, ours) in cases.items():
         times = {"rliable": [], "ours": []}
         for _ in range(1 if args.quick else args.repeats):

@@ -38,6 +38,7 @@ import mujoco.rollout
 import numpy as np
 import torch
 
+from goalgan_core.numerics import cpu_kind
 from goalgan_core.config import EnvConfig
 from goalgan_core.tasks import make_task
 from goalgan_core.envs.ant import CTRL_LIMIT
@@ -199,7 +200,7 @@ def main() -> None:
     for name, value in ratios.items():
         print(f"  {name:36s} {value:6.2f}x")
     out = {"steps_per_s": rows, "ratios": ratios, "quick": args.quick, "physics_threads": run_threads(),
-           "machine": platform.platform(), "cpu_count": os.cpu_count()}
+           "cpu": cpu_kind(), "machine": platform.platform(), "cpu_count": os.cpu_count()}
     if not args.quick:
         Path(__file__).with_name("ant_results.json").write_text(json.dumps(out, indent=2) + "\n")
 

@@ -30,6 +30,7 @@ import gymnasium
 import numpy as np
 import torch
 
+from goalgan_core.numerics import cpu_kind
 from goalgan_core.threads import pin_blas
 from goalgan_core.config import EnvConfig
 from goalgan_core.profiles import build_config
@@ -168,7 +169,8 @@ def main() -> None:
     episodes, gym_steps = (4000, 5000) if args.quick else (8000, 20000)
     trpo_iters, trpo_steps = (2, 10000) if args.quick else (5, 20000)
     results: dict[str, float] = {}
-    results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=4000)
+    slots = 4000
+    results["collect_ours_steps_per_s"] = collection_ours(episodes, n_slots=slots)
     results["collect_ours_128_slots_steps_per_s"] = collection_ours(episodes // 4, n_slots=128)
     results["collect_gymnasium_robotics_steps_per_s"] = collection_gymnasium_robotics(gym_steps)
     results["collect_gym_adapter_pointmaze_steps_per_s"] = collection_gym_adapter(gym_steps)
@@ -196,9 +198,10 @@ def main() -> None:
         print(f"{key:45s} {value:14.1f}")
     for key, value in ratios.items():
         print(f"ratio {key:39s} {value:14.1f}x")
-    out = {"results": results, "ratios": ratios, "sizes": {"episodes": episodes, "gym_steps": gym_steps,
+    out = {"results": results, "ratios": ratios, "sizes": {"episodes": episodes, "slots": slots, "gym_steps": gym_steps,
            "trpo_iterations": trpo_iters, "trpo_steps": trpo_steps, "hidden": HIDDEN},
-           "machine": platform.platform(), "python": platform.python_version(), "torch": torch.__version__}
+           "cpu": cpu_kind(), "machine": platform.platform(), "python": platform.python_version(),
+           "torch": torch.__version__}
     if not args.quick:
         Path(__file__).with_name("results.json").write_text(json.dumps(out, indent=2))
 

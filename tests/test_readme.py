@@ -32,6 +32,20 @@ def test_docs_ant_table_of_the_paper_budget_seeds_is_what_the_committed_report_g
     assert body == results_doc.ant_seed_rows(repo_root() / "paper_figures")
 
 
+def test_docs_performance_tables_are_what_the_committed_benchmark_jsons_give(tmp_path):
+    from goalgan_core.study import benchmark_tables, results_doc
+    from goalgan_core.study.figures import repo_root
+
+    text = (repo_root() / "docs" / "performance.md").read_text()
+    tables = benchmark_tables.tables(repo_root() / "benchmarks")
+    for name, body in tables.items():
+        begin = results_doc.begin(name, benchmark_tables.BY)
+        assert begin in text, f"docs/performance.md lost the markers of its {name} table"
+        assert text.split(begin)[1].split(results_doc.end(name))[0].strip() == body, name
+    # a JSON that is not there says so instead of a table
+    assert benchmark_tables.tables(tmp_path)["bench-ant"] == "(no ant_results.json: run its benchmark)"
+
+
 def test_docs_fidelity_says_how_each_ablations_runs_were_computed():
     from goalgan_core.study import results_doc
     from goalgan_core.study.figures import repo_root

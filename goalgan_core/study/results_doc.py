@@ -27,8 +27,8 @@ ANT = ("free-ant", "ant-maze")
 TEACHERS = ("goal-gan", *BEYOND_METHODS, *BEYOND_VARIANTS, "uniform")
 
 
-def begin(name: str) -> str:
-    return f"<!-- generated table: {name} (goalgan figures rewrites it; do not edit) -->"
+def begin(name: str, by: str = "goalgan figures") -> str:
+    return f"<!-- generated table: {name} ({by} rewrites it; do not edit) -->"
 
 
 def end(name: str) -> str:
@@ -135,16 +135,17 @@ def tables(figures_root: Path) -> dict[str, str]:
     }
 
 
-def rewrite(path: Path, blocks: dict[str, str], write: Callable[[Path, bytes], None] | None = None) -> bool:
-    """Rewrite each named block of ``path`` between its markers; True where the file changed.
-    A block whose markers the file lacks is left out."""
+def rewrite(path: Path, blocks: dict[str, str], write: Callable[[Path, bytes], None] | None = None,
+            by: str = "goalgan figures") -> bool:
+    """Rewrite each named block of ``path`` between its markers (``begin(name, by)``, ``end``);
+    True where the file changed. A block whose markers the file lacks is left out."""
     text = old = Path(path).read_text()
     for name, body in blocks.items():
-        if begin(name) not in text or end(name) not in text:
+        if begin(name, by) not in text or end(name) not in text:
             continue
-        head, rest = text.split(begin(name), 1)
+        head, rest = text.split(begin(name, by), 1)
         _, tail = rest.split(end(name), 1)
-        text = f"{head}{begin(name)}\n{body}\n{end(name)}{tail}"
+        text = f"{head}{begin(name, by)}\n{body}\n{end(name)}{tail}"
     if text == old:
         return False
     if write is None:
