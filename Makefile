@@ -64,6 +64,9 @@ bench: venv
 	$(VENV)/bin/python benchmarks/ant_iteration.py --env free-ant
 	$(VENV)/bin/python benchmarks/blas_products.py
 	$(VENV)/bin/python benchmarks/trpo_routes.py
+	$(VENV)/bin/python benchmarks/numerics.py
+	$(VENV)/bin/python benchmarks/aggregate.py
+	$(VENV)/bin/python benchmarks/tables.py
 
 clean-venv:
 	rm -rf $(VENV)
