@@ -23,13 +23,15 @@ def test_docs_results_tables_are_what_the_committed_reports_give():
         assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
 
 
-def test_docs_ant_table_of_the_paper_budget_seeds_is_what_the_committed_report_gives():
+def test_docs_ant_tables_of_the_seeds_are_what_the_committed_reports_give():
     from goalgan_core.study import results_doc
     from goalgan_core.study.figures import repo_root
 
     text = (repo_root() / "docs" / "ant.md").read_text()
-    body = text.split(results_doc.begin("ant-paper-seeds"))[1].split(results_doc.end("ant-paper-seeds"))[0].strip()
-    assert body == results_doc.ant_seed_rows(repo_root() / "paper_figures")
+    for name, body in results_doc.ant_tables(repo_root() / "paper_figures").items():
+        assert results_doc.begin(name) in text, f"docs/ant.md lost the markers of its {name} table"
+        assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
+        assert not body.startswith("(no finished"), name  # the committed reports hold both tables
 
 
 def test_docs_performance_tables_are_what_the_committed_benchmark_jsons_give(tmp_path):

@@ -108,8 +108,9 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     aggregates = "\n" + aggregate_markdown(runs["code"]) if not runs["code"].empty else ""
     atomic_write_bytes(paths["SUMMARY.md"], (summary_markdown(summary, scale) + aggregates).encode())
     log(f"wrote {paths['REPRODUCTION.md']} and {paths['SUMMARY.md']} (tables: .csv beside them)")
-    if scale == "paper":  # each paper-budget Ant seed against the paper's curve (docs/ant.md's table)
-        atomic_write_bytes(figure_dir / "ANT_SEEDS.csv", ant_seed_table(runs["code"]).to_csv(index=False).encode())
+    if scale in ANT_SEED_ITERATIONS:  # each Ant seed (at the paper scale against the paper's curve): docs/ant.md
+        table = ant_seed_table(runs["code"], scale)
+        atomic_write_bytes(figure_dir / "ANT_SEEDS.csv", table.to_csv(index=False).encode())
     moved = Path(results_dir) / "canonical" / "moved.csv"
     if scale == "quick" and moved.exists():  # what the canonical recompute moved, as this redraw found it
         atomic_write_bytes(figure_dir / "RECOMPUTED.csv", moved.read_bytes())
@@ -126,7 +127,7 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
         if results_doc.update(repo_root() / "docs" / "results.md", figures_root):
             log("docs/results.md: its tables rewritten from the summaries and RECOMPUTED.csv")
         if results_doc.update_ant(repo_root() / "docs" / "ant.md", figures_root):
-            log("docs/ant.md: its table of the paper-budget Ant seeds rewritten from ANT_SEEDS.csv")
+            log("docs/ant.md: its tables of the Ant seeds rewritten from ANT_SEEDS.csv")
         ablations = Path(results_dir) / "ablations"
         if ablations.is_dir() and results_doc.update_fidelity(repo_root() / "docs" / "fidelity.md", ablations):
             log("docs/fidelity.md: its table of the ablations' numerics and routes rewritten from results/ablations")
@@ -140,11 +141,9 @@ def read_table(path: Path) -> pd.DataFrame:
     return table
 
 
-ANT_SEED_ITERATIONS = (50, 150, 300)
-"""Where the paper-budget Ant table reads each run and the paper's curve (Fig. 2's axis)."""
+ANT_SEED_ITERATIONS = {"quick": (0, 20, 40), "paper": (50, 150, 300)}
+"""Where the Ant seed tables read each run (at the paper scale, Fig. 2's axis, with the paper's curve)."""
 
-ANT_SEED_COLUMNS = ["task", "method", "seed", "coverage at 50 / 150 / 300", "last 10", "paper at 50 / 150 / 300",
-                    "apart", "numerics"]
 
 ANT_METHOD_ORDER = ("goal-gan", "sagg-riac", "self-play", "uniform", "uniform-l2", "oracle", "gan-fit-all",
                     "goal-gan-true-label", "goal-gan-progress")
@@ -155,36 +154,44 @@ PANELS = ("baselines", "ablations", "variants")
 """The paper's Fig. 2 panels, in the order a method's curve is looked up (Goal GAN is in all three)."""
 
 
-def ant_seed_table(metrics: pd.DataFrame) -> pd.DataFrame:
-    """Each finished paper-budget Ant run beside the paper's mean curve of its method (Fig. 2,
-    ``reproduction.paper_curves``): its coverage at ``ANT_SEED_ITERATIONS`` (or the last iteration
-    it reached, marked), the mean of its last 10 iterations, the paper's curve at the same
-    iterations (linear between its digitised points), and 'apart', the mean absolute
-    difference from that curve over the curve's iterations from 10 to the run's last. With 1-3
-    seeds a method, a reader needs each seed against the paper, not only their mean."""
+def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
+    """Each finished Ant run of the paper's methods: its coverage at the scale's
+    ``ANT_SEED_ITERATIONS`` (or the last iteration it reached, marked), the mean of its last 10
+    iterations and its numerics; at the paper scale also the paper's mean curve of its method
+    (Fig. 2, ``reproduction.paper_curves``) at the same iterations (linear between its digitised
+    points) and 'apart', the mean absolute difference from that curve over its points from 10 to
+    the run's last. With 1-3 seeds a method, a reader needs each seed, not only their mean."""
     from goalgan_core.study.reproduction import paper_curves
 
+    iterations = ANT_SEED_ITERATIONS[scale]
+    at_text = " / ".join(str(i) for i in iterations)
+    against_paper = scale == "paper"
+    columns = ["task", "method", "seed", f"coverage at {at_text}", "last 10",
+               *([f"paper at {at_text}", "apart"] if against_paper else []), "numerics"]
     curves = paper_curves()
     order = {m: i for i, m in enumerate(ANT_METHOD_ORDER)}
-    ant = metrics[metrics["task"].isin(("ant-maze", "free-ant"))] if len(metrics) else metrics
+    ant = metrics[metrics["task"].isin(("ant-maze", "free-ant")) & metrics["method"].isin(ANT_METHOD_ORDER)] \
+        if len(metrics) else metrics
     rows = []
     for (task, method, seed), rows_of_run in sorted(ant.groupby(["task", "method", "seed"]) if len(ant) else [],
-                                                    key=lambda item: (item[0][0], order.get(item[0][1], 99), item[0][2])):
+                                                    key=lambda item: (item[0][0], order[item[0][1]], item[0][2])):
         run = rows_of_run.set_index("outer_iteration")["coverage"].sort_index()
         last = int(run.index.max())
         curve = _paper_curve(curves, task, method)
         ours, paper = [], []
-        for wanted in ANT_SEED_ITERATIONS:
+        for wanted in iterations:
             at = min(wanted, last)
             mark = "" if at == wanted else f" at {at}"
             ours.append(f"{run.loc[at]:.2f}{mark}")
             paper.append(f"{np.interp(at, curve.index, curve.to_numpy()):.2f}{mark}" if len(curve) else "-")
-        span = curve[(curve.index >= 10) & (curve.index <= last)]
-        apart = f"{(run.loc[span.index] - span).abs().mean():.3f}" if len(span) else "-"
-        rows.append({"task": task, "method": method, "seed": str(int(seed)), "coverage at 50 / 150 / 300": " / ".join(ours),
-                     "last 10": f"{run.iloc[-10:].mean():.2f}", "paper at 50 / 150 / 300": " / ".join(paper),
-                     "apart": apart, "numerics": _numerics(rows_of_run.head(1))})
-    return pd.DataFrame(rows, columns=ANT_SEED_COLUMNS)
+        row = {"task": task, "method": method, "seed": str(int(seed)), f"coverage at {at_text}": " / ".join(ours),
+               "last 10": f"{run.iloc[-10:].mean():.2f}", "numerics": _numerics(rows_of_run.head(1))}
+        if against_paper:
+            span = curve[(curve.index >= 10) & (curve.index <= last)]
+            row[f"paper at {at_text}"] = " / ".join(paper)
+            row["apart"] = f"{(run.loc[span.index] - span).abs().mean():.3f}" if len(span) else "-"
+        rows.append(row)
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _paper_curve(curves: pd.DataFrame, task: str, method: str) -> pd.Series:

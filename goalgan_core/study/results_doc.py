@@ -1,11 +1,12 @@
 """The docs' generated tables: docs/results.md's from the committed reports
 (``paper_figures/SUMMARY.csv``, ``paper_figures/paper/SUMMARY.csv``, and
 ``paper_figures/RECOMPUTED.csv``: the canonical recompute's record of what it moved,
-``canonical.MOVED``, as the last redraw found it), docs/ant.md's table of the paper-budget Ant
-seeds (``paper_figures/paper/ANT_SEEDS.csv``), and docs/fidelity.md's table of how each
-ablation's runs were computed (from ``results/ablations/``), so that the numbers in the docs are
-the archive's: ``goalgan figures`` rewrites each table between its marker lines whenever it
-writes the reports, and a test holds the docs to what the committed files give.
+``canonical.MOVED``, as the last redraw found it), docs/ant.md's tables of the Ant seeds
+(``paper_figures/ANT_SEEDS.csv``, ``paper_figures/paper/ANT_SEEDS.csv``), and docs/fidelity.md's
+table of how each ablation's runs were computed (from ``results/ablations/``), so that the
+numbers in the docs are the archive's: ``goalgan figures`` rewrites each table between its
+marker lines whenever it writes the reports, and a test holds the docs to what the committed
+files give.
 """
 
 from __future__ import annotations
@@ -158,20 +159,36 @@ def update(doc: Path, figures_root: Path) -> bool:
     return rewrite(doc, tables(figures_root))
 
 
-def ant_seed_rows(figures_root: Path) -> str:
-    """docs/ant.md's table of the paper-budget Ant runs, one row per finished seed against the
-    paper's curve: ``paper_figures/paper/ANT_SEEDS.csv`` (``reports.ant_seed_table``) as markdown."""
-    path = Path(figures_root) / "paper" / "ANT_SEEDS.csv"
-    if not path.exists():
-        return "(no finished paper-budget Ant run)"
-    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
+    """docs/ant.md's tables of the Ant runs from the scale's ``ANT_SEEDS.csv``
+    (``reports.ant_seed_table``): at the paper scale one row per finished seed against the
+    paper's curve; at the quick scale, where every method has seeds 0-1 on both tasks, a method
+    a row and a task's seed a column (numerics per run are in docs/results.md's ant-quick table)."""
+    path = Path(figures_root) / ("" if scale == "quick" else scale) / "ANT_SEEDS.csv"
+    table = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
+    if table.empty:
+        return f"(no finished {scale}-scale Ant run)"
+    if scale == "quick":
+        at = next(c for c in table.columns if c.startswith("coverage at"))
+        table["cell"] = table[at] + ", last 10 " + table["last 10"]
+        table["column"] = table["task"] + " seed " + table["seed"]
+        wide = table.pivot(index="method", columns="column", values="cell").fillna("-")
+        wide = wide.reindex([m for m in dict.fromkeys(table["method"])])
+        wide = wide[sorted(wide.columns, key=lambda c: (c.split()[0] != "ant-maze", c))].reset_index()
+        wide.columns.name = None
+        wide = wide.rename(columns={"method": f"method ({at})"})
+        table = wide
     lines = ["| " + " | ".join(table.columns) + " |", "|" + " --- |" * len(table.columns)]
-    lines += ["| " + " | ".join(row) + " |" for row in table.itertuples(index=False)]
-    return "\n".join(lines) if len(table) else "(no finished paper-budget Ant run)"
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in table.itertuples(index=False)])
+
+
+def ant_tables(figures_root: Path) -> dict[str, str]:
+    return {"ant-quick-seeds": ant_seed_rows(figures_root, "quick"),
+            "ant-paper-seeds": ant_seed_rows(figures_root, "paper")}
 
 
 def update_ant(doc: Path, figures_root: Path) -> bool:
-    return rewrite(doc, {"ant-paper-seeds": ant_seed_rows(figures_root)})
+    return rewrite(doc, ant_tables(figures_root))
 
 
 def update_fidelity(doc: Path, ablations: Path) -> bool:
