@@ -31,7 +31,7 @@ def test_docs_ant_tables_of_the_seeds_are_what_the_committed_reports_give():
     for name, body in results_doc.ant_tables(repo_root() / "paper_figures").items():
         assert results_doc.begin(name) in text, f"docs/ant.md lost the markers of its {name} table"
         assert text.split(results_doc.begin(name))[1].split(results_doc.end(name))[0].strip() == body, name
-        assert not body.startswith("(no finished"), name  # the committed reports hold both tables
+        assert not body.startswith("(no "), name  # the committed reports hold every table
 
 
 def test_docs_performance_tables_are_what_the_committed_benchmark_jsons_give(tmp_path):

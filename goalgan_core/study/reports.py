@@ -87,7 +87,9 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     of every finished run at this scale, per profile, then the code profile's rliable aggregates
     across tasks: ``aggregate.aggregate_markdown``), each rendered from its table, which is
     kept beside it as CSV; at the quick scale also RECOMPUTED.csv, the canonical recompute's
-    record of what it moved (``canonical.MOVED``) as this redraw found it. ``merge`` (``--only``): rows whose runs are not in the results tree
+    record of what it moved (``canonical.MOVED``) as this redraw found it, and ANT_COSTS.csv
+    (``costs.method_costs`` of the Ant runs); at the quick and paper scales ANT_SEEDS.csv
+    (``ant_seed_table``). ``merge`` (``--only``): rows whose runs are not in the results tree
     are kept from the existing tables instead of becoming 'no runs'."""
     from goalgan_core.study.aggregate import aggregate_markdown
     from goalgan_core.study.reproduction import REPORT_KEY, keep_measured, reproduction_markdown, reproduction_table, scan_runs
@@ -111,6 +113,11 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
     if scale in ANT_SEED_ITERATIONS:  # each Ant seed (at the paper scale against the paper's curve): docs/ant.md
         table = ant_seed_table(runs["code"], scale)
         atomic_write_bytes(figure_dir / "ANT_SEEDS.csv", table.to_csv(index=False).encode())
+    if scale == "quick":  # what each method's quick Ant outer iteration costs: docs/ant.md
+        from goalgan_core.study.costs import method_costs
+
+        costs = method_costs(results_dir, scale, "code", ("ant-maze", "free-ant"))
+        atomic_write_bytes(figure_dir / "ANT_COSTS.csv", costs.to_csv(index=False).encode())
     moved = Path(results_dir) / "canonical" / "moved.csv"
     if scale == "quick" and moved.exists():  # what the canonical recompute moved, as this redraw found it
         atomic_write_bytes(figure_dir / "RECOMPUTED.csv", moved.read_bytes())

@@ -1,12 +1,12 @@
 """The docs' generated tables: docs/results.md's from the committed reports
 (``paper_figures/SUMMARY.csv``, ``paper_figures/paper/SUMMARY.csv``, and
 ``paper_figures/RECOMPUTED.csv``: the canonical recompute's record of what it moved,
-``canonical.MOVED``, as the last redraw found it), docs/ant.md's tables of the Ant seeds
-(``paper_figures/ANT_SEEDS.csv``, ``paper_figures/paper/ANT_SEEDS.csv``), and docs/fidelity.md's
-table of how each ablation's runs were computed (from ``results/ablations/``), so that the
-numbers in the docs are the archive's: ``goalgan figures`` rewrites each table between its
-marker lines whenever it writes the reports, and a test holds the docs to what the committed
-files give.
+``canonical.MOVED``, as the last redraw found it), docs/ant.md's tables of the Ant seeds and
+costs (``paper_figures/ANT_SEEDS.csv``, ``paper_figures/paper/ANT_SEEDS.csv``,
+``paper_figures/ANT_COSTS.csv``), and docs/fidelity.md's table of how each ablation's runs were
+computed (from ``results/ablations/``), so that the numbers in the docs are the archive's:
+``goalgan figures`` rewrites each table between its marker lines whenever it writes the
+reports, and a test holds the docs to what the committed files give.
 """
 
 from __future__ import annotations
@@ -182,9 +182,20 @@ def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in table.itertuples(index=False)])
 
 
+def ant_cost_rows(figures_root: Path) -> str:
+    """docs/ant.md's table of what each method's quick Ant outer iteration costs:
+    ``paper_figures/ANT_COSTS.csv`` (``costs.method_costs``) as ``goalgan costs`` prints it."""
+    from goalgan_core.study.costs import markdown
+
+    path = Path(figures_root) / "ANT_COSTS.csv"
+    table = pd.read_csv(path) if path.exists() else pd.DataFrame()
+    return markdown(table) if len(table) else "(no quick-scale Ant run)"
+
+
 def ant_tables(figures_root: Path) -> dict[str, str]:
     return {"ant-quick-seeds": ant_seed_rows(figures_root, "quick"),
-            "ant-paper-seeds": ant_seed_rows(figures_root, "paper")}
+            "ant-paper-seeds": ant_seed_rows(figures_root, "paper"),
+            "ant-costs": ant_cost_rows(figures_root)}
 
 
 def update_ant(doc: Path, figures_root: Path) -> bool:
