@@ -48,6 +48,7 @@ import numpy as np
 
 import goalgan_core.experiment as experiment
 from goalgan_core.envs.ant import CTRL_LIMIT
+from goalgan_core.numerics import cpu_kind
 from goalgan_core.profiles import build_config
 
 try:
@@ -268,7 +269,7 @@ def main() -> None:
                           "replay_raw_rollout_s": all_s, "iteration_over_replay": total / all_s,
                           "physics_over_replay": phases["physics"] / all_s},
            "segments": segments, "paired_physics_over_replay": paired, "quick": args.quick,
-           "overrides": overrides, "machine": platform.platform(), "mujoco": mujoco.__version__}
+           "overrides": overrides, "cpu": cpu_kind(), "machine": platform.platform(), "mujoco": mujoco.__version__}
     if not args.quick:
         Path(__file__).with_name(f"ant_iteration_{args.env}.json").write_text(json.dumps(out, indent=2) + "\n")
 

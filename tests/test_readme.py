@@ -34,16 +34,16 @@ def test_docs_ant_tables_of_the_seeds_are_what_the_committed_reports_give():
         assert not body.startswith("(no "), name  # the committed reports hold every table
 
 
-def test_docs_performance_tables_are_what_the_committed_benchmark_jsons_give(tmp_path):
+def test_docs_benchmark_tables_are_what_the_committed_benchmark_jsons_give(tmp_path):
     from goalgan_core.study import benchmark_tables, results_doc
     from goalgan_core.study.figures import repo_root
 
-    text = (repo_root() / "docs" / "performance.md").read_text()
-    tables = benchmark_tables.tables(repo_root() / "benchmarks")
-    for name, body in tables.items():
-        begin = results_doc.begin(name, benchmark_tables.BY)
-        assert begin in text, f"docs/performance.md lost the markers of its {name} table"
-        assert text.split(begin)[1].split(results_doc.end(name))[0].strip() == body, name
+    for page in ("performance.md", "ant.md"):
+        text = (repo_root() / "docs" / page).read_text()
+        for name, body in benchmark_tables.tables(repo_root() / "benchmarks", page).items():
+            begin = results_doc.begin(name, benchmark_tables.BY)
+            assert begin in text, f"docs/{page} lost the markers of its {name} table"
+            assert text.split(begin)[1].split(results_doc.end(name))[0].strip() == body, name
     # a JSON that is not there says so instead of a table
     assert benchmark_tables.tables(tmp_path)["bench-ant"] == "(no ant_results.json: run its benchmark)"
 

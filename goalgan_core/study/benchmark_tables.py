@@ -1,4 +1,5 @@
-"""docs/performance.md's tables, generated from the benchmark JSONs in ``benchmarks/`` (each
+"""docs/performance.md's tables (and docs/ant.md's cost of an outer iteration), generated from the
+benchmark JSONs in ``benchmarks/`` (each
 script writes its JSON; ``python benchmarks/tables.py``, which ``make bench`` runs last, rewrites
 the tables between their marker lines), so that a number on that page is the one the
 last run of its benchmark measured, with the machine the JSON records stated once per table. A
@@ -146,21 +147,44 @@ def trpo_routes_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-TABLES: dict[str, tuple[str, Callable[[dict], str]]] = {
-    "bench-collection": ("results.json", collection_table),
-    "bench-ant": ("ant_results.json", ant_table),
-    "bench-numerics": ("numerics.json", numerics_table),
-    "bench-numerics-ant-paper": ("numerics_ant_paper.json", numerics_table),
-    "bench-aggregate": ("aggregate.json", aggregate_table),
-    "bench-trpo-routes": ("trpo_routes.json", trpo_routes_table),
+def ant_iteration_table(data: dict) -> str:
+    """``benchmarks/ant_iteration.py``: a paper-budget Ant outer iteration by phase against the
+    open-loop replay of its own episodes."""
+    phases, replay = data["phases_s"], data["replay_all"]
+    rows = [("env steps of the iteration", f"{_n(replay['steps'])} ({_n(replay['training_episodes'])} training and "
+             f"{_n(replay['coverage_episodes'])} coverage episodes)"),
+            ("physics (MuJoCo step and centre of mass, one batched call per time step)", f"{phases['physics']:.1f}"),
+            ("policy forward and noise", f"{phases['policy']:.1f}"),
+            ("collector bookkeeping", f"{phases['bookkeeping']:.1f}"),
+            ("TRPO (baseline, GAE, 5 updates on 8192-row chunks)", f"{phases['trpo']:.1f}"),
+            ("labels and GAN", f"{phases['gan']:.1f}"),
+            ("**outer iteration**", f"**{data['iteration_s']:.1f}**"),
+            ("open-loop replay of every episode", f"{replay['replay_raw_rollout_s']:.1f}"),
+            ("**iteration / replay**", f"**{replay['iteration_over_replay']:.2f}x** "
+             f"({replay['physics_over_replay']:.2f}x for the physics alone)")]
+    lines = [machine_line(data, "threads", "mujoco"), "", f"| {data['env']} | seconds |", "| --- | --- |"]
+    return "\n".join(lines + [f"| {a} | {b} |" for a, b in rows])
+
+
+TABLES: dict[str, tuple[str, Callable[[dict], str], str]] = {
+    "bench-collection": ("results.json", collection_table, "performance.md"),
+    "bench-ant": ("ant_results.json", ant_table, "performance.md"),
+    "bench-numerics": ("numerics.json", numerics_table, "performance.md"),
+    "bench-numerics-ant-paper": ("numerics_ant_paper.json", numerics_table, "performance.md"),
+    "bench-aggregate": ("aggregate.json", aggregate_table, "performance.md"),
+    "bench-trpo-routes": ("trpo_routes.json", trpo_routes_table, "performance.md"),
+    "bench-ant-iteration": ("ant_iteration_ant-maze.json", ant_iteration_table, "ant.md"),
 }
-"""Each generated table of docs/performance.md: its JSON in ``benchmarks/`` and its renderer."""
+"""Each generated table: its JSON in ``benchmarks/``, its renderer and the page in docs/ it is on."""
 
 
-def tables(benchmarks: Path) -> dict[str, str]:
-    """Each table rendered from its JSON (a JSON not there: a line saying so)."""
+def tables(benchmarks: Path, doc: str | None = None) -> dict[str, str]:
+    """Each table (of one page of docs/, or of all) rendered from its JSON (a JSON not there: a
+    line saying so)."""
     out = {}
-    for name, (file, render) in TABLES.items():
+    for name, (file, render, page) in TABLES.items():
+        if doc is not None and page != doc:
+            continue
         path = Path(benchmarks) / file
         out[name] = render(json.loads(path.read_text())) if path.exists() else f"(no {file}: run its benchmark)"
     return out
@@ -170,6 +194,7 @@ BY = "python benchmarks/tables.py"
 """Who rewrites these tables, as their marker lines say."""
 
 
-def update(doc: Path, benchmarks: Path) -> bool:
-    """Rewrite docs/performance.md's tables from the JSONs; True where the page changed."""
-    return rewrite(doc, tables(benchmarks), by=BY)
+def update(docs: Path, benchmarks: Path) -> list[str]:
+    """Rewrite the tables of each page of ``docs`` from the JSONs; the pages that changed."""
+    pages = sorted({page for _, _, page in TABLES.values()})
+    return [page for page in pages if rewrite(Path(docs) / page, tables(benchmarks, page), by=BY)]
