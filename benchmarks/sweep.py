@@ -31,6 +31,7 @@ from pathlib import Path
 import goalgan_core  # noqa: F401  (registers the gymnasium ids)
 import torch
 
+from goalgan_core.numerics import cpu_kind
 from goalgan_core.threads import pin_blas
 from goalgan_core.experiment import Experiment, run_experiment
 from goalgan_core.rollouts import GoalSchedule, collect
@@ -96,7 +97,8 @@ def main() -> None:
     for key, value in results.items():
         print(f"{key:40s} {value:10.2f}")
     out = {"results": results, "iterations": args.iterations, "seeds": args.seeds, "jobs": args.jobs,
-           "config": "point-maze goal-gan, code profile, paper per-iteration budget", "machine": platform.platform(),
+           "config": "point-maze goal-gan, code profile, paper per-iteration budget", "cpu": cpu_kind(),
+           "machine": platform.platform(),
            "cpus": os.cpu_count(), "torch": torch.__version__}
     if not args.quick:
         Path(__file__).with_name("sweep_results.json").write_text(json.dumps(out, indent=2))

@@ -166,11 +166,44 @@ def ant_iteration_table(data: dict) -> str:
     return "\n".join(lines + [f"| {a} | {b} |" for a, b in rows])
 
 
+def sweep_table(data: dict) -> str:
+    """``benchmarks/sweep.py``: seeds through ``run_sweep`` against one run alone, and what
+    stacking 4 seeds into one process would save in the collector and in TRPO."""
+    r = data["results"]
+    lines = [machine_line(data, "cpus", "torch") + f" {data['config']}, {data['iterations']} outer iterations.", "",
+             "| measurement | value |", "| --- | --- |",
+             f"| one run alone | {r['single_run_s']:.1f} s |",
+             f"| {data['seeds']} seeds through `run_sweep`, {data['jobs']} jobs | {r['sweep_s']:.1f} s: "
+             f"{r['per_seed_s']:.1f} s a seed, **{r['per_seed_over_single']:.2f}x** a run alone "
+             f"(floor 1/{data['jobs']}) |",
+             f"| {data['seeds']} seeds extrapolated to 300 outer iterations | about {r['projected_10_seeds_paper_budget_min']:.0f} "
+             "min (an upper estimate: the measured iterations include start-up and GAN pretraining) |",
+             f"| one collector call for 4 seeds' episodes against 4 calls | {r['collect_4_separate_over_joint']:.2f}x faster |",
+             f"| one TRPO step over 4 seeds' rows against 4 steps | {r['trpo_4_separate_over_joint']:.2f}x (below 1: slower) |"]
+    return "\n".join(lines)
+
+
+def blas_products_table(data: dict) -> str:
+    """``benchmarks/blas_products.py``: one Fisher-vector product's matrix products through torch
+    and numpy, pinned and native, in fresh processes."""
+    lines = [machine_line(data, "repeats") + f" The Ant policy ({'-'.join(str(w) for w in data['widths'])}), "
+             f"{_n(data['rows'])} rows, one thread.", "",
+             "| numerics | torch | numpy | numpy / torch (medians) | numpy's bits the same at 1 and 2 threads |",
+             "| --- | --- | --- | --- | --- |"]
+    for mode in ("pinned", "native"):
+        m = data[mode]
+        lines.append(f"| {mode} | {_span(m['torch_s'])} | {_span(m['numpy_s'])} | **{m['numpy_over_torch']:.2f}x** | "
+                     f"{'yes' if m['numpy_same_bits_at_1_and_2_threads'] else 'no'} |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, tuple[str, Callable[[dict], str], str]] = {
     "bench-collection": ("results.json", collection_table, "performance.md"),
     "bench-ant": ("ant_results.json", ant_table, "performance.md"),
     "bench-numerics": ("numerics.json", numerics_table, "performance.md"),
     "bench-numerics-ant-paper": ("numerics_ant_paper.json", numerics_table, "performance.md"),
+    "bench-sweep": ("sweep_results.json", sweep_table, "performance.md"),
+    "bench-blas-products": ("blas_products.json", blas_products_table, "performance.md"),
     "bench-aggregate": ("aggregate.json", aggregate_table, "performance.md"),
     "bench-trpo-routes": ("trpo_routes.json", trpo_routes_table, "performance.md"),
     "bench-ant-iteration": ("ant_iteration_ant-maze.json", ant_iteration_table, "ant.md"),
