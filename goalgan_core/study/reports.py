@@ -3,7 +3,9 @@
 coverage of every finished run per profile, then the code profile's rliable aggregates across
 tasks: ``aggregate``). The figures command writes them after the notebooks (``notebook_runner``),
 ``goalgan study`` after its quick-look figures; the README's results table is generated from
-SUMMARY.csv (``readme_table``).
+SUMMARY.csv (``readme_table``). Beside them: ANT_SEEDS.csv (each Ant seed, at the paper scale
+against the paper's curve) and, at the quick scale, ANT_COSTS.csv, whose tables docs/ant.md
+shows (``results_doc``).
 """
 
 from __future__ import annotations
@@ -134,7 +136,7 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
         if results_doc.update(repo_root() / "docs" / "results.md", figures_root):
             log("docs/results.md: its tables rewritten from the summaries and RECOMPUTED.csv")
         if results_doc.update_ant(repo_root() / "docs" / "ant.md", figures_root):
-            log("docs/ant.md: its tables of the Ant seeds rewritten from ANT_SEEDS.csv")
+            log("docs/ant.md: its tables of the Ant seeds and costs rewritten from ANT_SEEDS.csv and ANT_COSTS.csv")
         ablations = Path(results_dir) / "ablations"
         if ablations.is_dir() and results_doc.update_fidelity(repo_root() / "docs" / "fidelity.md", ablations):
             log("docs/fidelity.md: its table of the ablations' numerics and routes rewritten from results/ablations")
