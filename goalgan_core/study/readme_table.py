@@ -28,8 +28,13 @@ ROWS: tuple[tuple[str, str, str], ...] = (
 METHODS = ("goal-gan", "uniform")
 
 
+def report_path(figures_root: Path, scale: str, name: str) -> Path:
+    """A report of a scale: the default scale's in ``figures_root``, another's in its folder."""
+    return Path(figures_root) / (name if scale == "quick" else f"{scale}/{name}")
+
+
 def summary_path(figures_root: Path, scale: str) -> Path:
-    return Path(figures_root) / ("SUMMARY.csv" if scale == "quick" else f"{scale}/SUMMARY.csv")
+    return report_path(figures_root, scale, "SUMMARY.csv")
 
 
 def _cell(rows: pd.DataFrame) -> str:

@@ -177,7 +177,7 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
     against_paper = scale == "paper"
     columns = ["task", "method", "seed", f"coverage at {at_text}", "last 10",
                *([f"paper at {at_text}", "apart"] if against_paper else []), "numerics"]
-    curves = paper_curves()
+    curves = paper_curves() if against_paper else None
     order = {m: i for i, m in enumerate(ANT_METHOD_ORDER)}
     ant = metrics[metrics["task"].isin(("ant-maze", "free-ant")) & metrics["method"].isin(ANT_METHOD_ORDER)] \
         if len(metrics) else metrics
@@ -186,13 +186,14 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
                                                     key=lambda item: (item[0][0], order[item[0][1]], item[0][2])):
         run = rows_of_run.set_index("outer_iteration")["coverage"].sort_index()
         last = int(run.index.max())
-        curve = _paper_curve(curves, task, method)
+        curve = _paper_curve(curves, task, method) if against_paper else None
         ours, paper = [], []
         for wanted in iterations:
             at = min(wanted, last)
             mark = "" if at == wanted else f" at {at}"
             ours.append(f"{run.loc[at]:.2f}{mark}")
-            paper.append(f"{np.interp(at, curve.index, curve.to_numpy()):.2f}{mark}" if len(curve) else "-")
+            if against_paper:
+                paper.append(f"{np.interp(at, curve.index, curve.to_numpy()):.2f}{mark}" if len(curve) else "-")
         row = {"task": task, "method": method, "seed": str(int(seed)), f"coverage at {at_text}": " / ".join(ours),
                "last 10": f"{run.iloc[-10:].mean():.2f}", "numerics": _numerics(rows_of_run.head(1))}
         if against_paper:

@@ -17,7 +17,7 @@ from typing import Callable, Sequence
 import pandas as pd
 
 from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
-from goalgan_core.study.readme_table import summary_path
+from goalgan_core.study.readme_table import report_path, summary_path
 
 PAPER_METHODS = ("goal-gan", "gan-fit-all", "goal-gan-true-label", "goal-gan-progress", "uniform", "uniform-l2",
                  "oracle", "oracle-feasible", "sagg-riac", "self-play")
@@ -164,7 +164,7 @@ def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
     (``reports.ant_seed_table``): at the paper scale one row per finished seed against the
     paper's curve; at the quick scale, where every method has seeds 0-1 on both tasks, a method
     a row and a task's seed a column (numerics per run are in docs/results.md's ant-quick table)."""
-    path = Path(figures_root) / ("" if scale == "quick" else scale) / "ANT_SEEDS.csv"
+    path = report_path(figures_root, scale, "ANT_SEEDS.csv")
     table = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
     if table.empty:
         return f"(no finished {scale}-scale Ant run)"
@@ -173,7 +173,7 @@ def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
         table["cell"] = table[at] + ", last 10 " + table["last 10"]
         table["column"] = table["task"] + " seed " + table["seed"]
         wide = table.pivot(index="method", columns="column", values="cell").fillna("-")
-        wide = wide.reindex([m for m in dict.fromkeys(table["method"])])
+        wide = wide.reindex(list(dict.fromkeys(table["method"])))
         wide = wide[sorted(wide.columns, key=lambda c: (c.split()[0] != "ant-maze", c))].reset_index()
         wide.columns.name = None
         wide = wide.rename(columns={"method": f"method ({at})"})
