@@ -142,6 +142,25 @@ def test_dry_run_prices_a_method_from_its_run_under_todays_pin_before_an_older_o
         2.0 * config_of(specs[2], "quick", "code").run.outer_iterations)
 
 
+def test_dry_run_prices_a_run_that_shared_its_core_at_its_cpu_share_of_its_wall_time(tmp_path):
+    """Seed 0 took 10 s an iteration while it had its core a quarter of the time (budget.json: 25
+    CPU seconds in 100 wall seconds): a core of its own would have done it in 2.5 s. Seed 1 ran at
+    several threads (more CPU than wall time): its wall time stands."""
+    from goalgan_core.study.budget import dry_run
+    from goalgan_core.study.grid import RunSpec, config_of
+    from goalgan_core.study.results_tree import run_path
+
+    iterations = config_of(RunSpec("point-nd", "uniform", 0, 2), "quick", "code").run.outer_iterations
+    for method, (cpu, wall) in (("uniform", (25.0, 100.0)), ("oracle", (300.0, 100.0))):
+        specs = [RunSpec("point-nd", method, seed, 2) for seed in (0, 1)]
+        _fake_run(tmp_path, "quick", specs[0], 10.0, 1000, 100, 0)
+        (run_path(tmp_path, "quick", "code", specs[0]) / "budget.json").write_text(
+            json.dumps({"cpu_s": cpu, "wall_s": wall, "attempts": 1}))
+        rows = dry_run(specs, "quick", "code", tmp_path)[0].set_index("run")
+        expected = 10.0 * min(1.0, cpu / wall) * iterations
+        assert rows.loc[f"point-nd-2/{method}/seed_1", "projected_s"] == pytest.approx(expected)
+
+
 def test_the_teacher_grids_run_what_their_figures_draw_seed_major(tmp_path):
     from goalgan_core.methods import BEYOND_METHODS
     from goalgan_core.study import figure_specs, teacher_ant_grid, teacher_grid

@@ -85,7 +85,9 @@ def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
 
 def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
                ) -> tuple[dict[RunSpec, float], dict[RunSpec, str]]:
-    """Each run's projected seconds per outer iteration and where the number comes from:
+    """Each run's projected seconds per outer iteration on a core of its own (``core_seconds``:
+    a stored run that shared its core is priced at its CPU share of its wall time) and where the
+    number comes from:
 
     * ``measured here``: runs of its task and method at this scale in ``out``;
     * ``steps from <scale>``: its method measured at another scale, priced at this scale's
@@ -106,7 +108,7 @@ def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pa
     for spec in specs:
         key = (spec.task, spec.method)
         if key in by_scale[scale]:
-            per_itr[spec], sources[spec] = by_scale[scale][key]["seconds"], "measured here"
+            per_itr[spec], sources[spec] = by_scale[scale][key]["core_seconds"], "measured here"
             continue
         per_itr[spec], sources[spec] = task_spec(spec.env).seconds_per_iteration, "default table"
         anchor = next((by_scale[scale][(spec.task, m)] for m in anchors if (spec.task, m) in by_scale[scale]), None)
@@ -116,7 +118,7 @@ def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Pa
         cfg = config_of(spec, scale, profile)
         training = cfg.trpo.inner_iterations * cfg.trpo.batch_size * (1 if cfg.trpo.batch_unit == "steps" else cfg.env.horizon)
         steps = training + anchor["coverage"] + by_scale[other][key]["teacher"]
-        per_step = anchor["seconds"] / (anchor["training"] + anchor["coverage"] + anchor["teacher"])
+        per_step = anchor["core_seconds"] / (anchor["training"] + anchor["coverage"] + anchor["teacher"])
         per_itr[spec], sources[spec] = per_step * steps, f"steps from {other}"
     return per_itr, sources
 

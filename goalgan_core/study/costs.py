@@ -5,7 +5,9 @@ For every (task, method) with runs in a results tree at one scale: seconds per o
 iteration simulates, split into the policy's training batches (``env_steps``), the coverage
 rollouts (``eval_env_steps``) and the method's own rollouts (``teacher_env_steps_iter``: true
 label's and progress' labelling, the oracle's candidates, self-play's Alice). ``goalgan sweep
---dry-run`` projects from the same seconds (``budget.projection``).
+--dry-run`` projects from the same seconds on a core of its own (``budget.projection``): a run
+that shared its core with other work took more wall time than it cost, and its ``budget.json``
+says by how much (its CPU seconds over its wall seconds).
 
 ``goalgan costs --scale quick [--tasks ant-maze free-ant]`` prints the markdown table docs/ant.md
 quotes.
@@ -13,6 +15,7 @@ quotes.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Sequence
 
@@ -23,6 +26,7 @@ from goalgan_core.results import RunStore
 
 def run_costs(path: str | Path) -> dict[str, float] | None:
     """One stored run's cost per outer iteration after iteration 0: ``seconds`` (wall time),
+    ``core_seconds`` (the same on a core of its own: ``seconds`` times ``core_share``),
     ``training``, ``coverage`` and ``teacher`` (the method's own) env steps; None before its first
     outer iteration. ``goalgan sweep --dry-run`` projects from the same numbers."""
     metrics = RunStore(path).read_metrics()
@@ -30,10 +34,23 @@ def run_costs(path: str | Path) -> dict[str, float] | None:
         return None
     later = metrics[metrics["outer_iteration"] > 0]
     mean = (lambda c: float(later[c].mean())) if len(later) else (lambda c: float("nan"))
-    return {"seconds": float(metrics["wall_time_s"].diff().dropna().mean()),
+    seconds = float(metrics["wall_time_s"].diff().dropna().mean())
+    return {"seconds": seconds, "core_seconds": seconds * core_share(path),
             "training": float(later["env_steps"].diff().dropna().mean()) if len(later) > 1 else float("nan"),
             "coverage": mean("eval_env_steps") if "eval_env_steps" in later else 0.0,
             "teacher": mean("teacher_env_steps_iter") if "teacher_env_steps_iter" in later else 0.0}
+
+
+def core_share(path: str | Path) -> float:
+    """The share of its wall time a run had a core to itself: its CPU seconds over its wall seconds
+    as ``budget.json`` books them, at most 1 (a run at several threads uses more CPU than wall
+    time, and its wall time is what a run at its threads costs); 1 where nothing is booked."""
+    try:
+        budget = json.loads((Path(path) / "budget.json").read_text())
+        cpu, wall = float(budget["cpu_s"]), float(budget["wall_s"])
+    except (FileNotFoundError, json.JSONDecodeError, KeyError, TypeError, ValueError):
+        return 1.0
+    return min(1.0, cpu / wall) if cpu > 0 and wall > 0 else 1.0
 
 
 def method_costs(results: str | Path, scale: str, profile: str, tasks: Sequence[str]) -> pd.DataFrame:
