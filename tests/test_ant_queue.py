@@ -142,6 +142,26 @@ def test_dry_run_prices_a_method_from_its_run_under_todays_pin_before_an_older_o
         2.0 * config_of(specs[2], "quick", "code").run.outer_iterations)
 
 
+def test_dry_run_prices_a_method_from_a_run_on_todays_route_before_an_older_route_under_the_same_pin(tmp_path):
+    """Seeds 0 and 1 both under today's pin; seed 0 on torch's products (an older route) took 10 s
+    an iteration, seed 1 on today's 2 s: seed 2 is priced at today's 2 s, though seed 0 comes first."""
+    from goalgan_core.numerics import PIN
+    from goalgan_core.study.budget import dry_run
+    from goalgan_core.study.grid import RunSpec, config_of
+    from goalgan_core.study.results_tree import run_path
+
+    specs = [RunSpec("point-nd", "uniform", seed, 2) for seed in range(3)]
+    for spec, seconds, products in ((specs[0], 10.0, "torch"), (specs[1], 2.0, "numpy")):
+        _fake_run(tmp_path, "quick", spec, seconds, 1000, 100, 0)
+        manifest = run_path(tmp_path, "quick", "code", spec) / "config.json"
+        stored = json.loads(manifest.read_text())
+        stored["config"]["trpo"]["products"] = products
+        manifest.write_text(json.dumps({**stored, "numerics": {"mode": "pinned", "pin": PIN}}))
+    rows = dry_run(specs, "quick", "code", tmp_path)[0].set_index("run")
+    assert rows.loc["point-nd-2/uniform/seed_2", "projected_s"] == pytest.approx(
+        2.0 * config_of(specs[2], "quick", "code").run.outer_iterations)
+
+
 def test_dry_run_prices_a_run_that_shared_its_core_at_its_cpu_share_of_its_wall_time(tmp_path):
     """Seed 0 took 10 s an iteration while it had its core a quarter of the time (budget.json: 25
     CPU seconds in 100 wall seconds): a core of its own would have done it in 2.5 s. Seed 1 ran at

@@ -64,23 +64,37 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
 
 def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
     """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``;
-    a run computed under today's numerics pin first, since it took today's routes (a run stored
-    before the pin may have taken a slower or faster one, and the canonical recompute prices its
-    rerun)."""
-    from goalgan_core.numerics import PIN
+    a run computed as today's code computes it first (today's numerics pin and config, routes
+    included: ``canonical.stale``), since a run on an older route or with older defaults may have
+    been slower or faster, and the canonical recompute prices its rerun."""
     from goalgan_core.study.costs import run_costs
-    from goalgan_core.study.results_tree import numerics_label
 
-    paths = [(spec, run_path(out, scale, profile, spec)) for spec in specs]
-    stored = [(spec, path) for spec, path in paths if (path / "config.json").exists()]
-    today = [item for item in stored if numerics_label(item[1]) == f"pin {PIN}"]
+    runs: dict[tuple[str, str], dict[Path, RunSpec]] = {}
+    for spec in specs:
+        path = run_path(out, scale, profile, spec)
+        if (path / "config.json").exists():
+            runs.setdefault((spec.task, spec.method), {}).setdefault(path, spec)
     measured: dict[tuple[str, str], dict] = {}
-    for spec, path in today + stored:
-        if (spec.task, spec.method) not in measured:
-            costs = run_costs(path)
-            if costs is not None:
-                measured[(spec.task, spec.method)] = costs
+    for key, items in runs.items():
+        current = (run_costs(path) for path, spec in items.items() if _current(path, spec, scale, profile))
+        costs = next((c for c in current if c is not None), None)
+        if costs is None:
+            costs = next((c for c in map(run_costs, items) if c is not None), None)
+        if costs is not None:
+            measured[key] = costs
     return measured
+
+
+def _current(path: Path, spec: RunSpec, scale: str, profile: str) -> bool:
+    """Whether a stored run was computed as today's code computes its spec (not ``canonical.stale``);
+    False for a run whose config today's code cannot read."""
+    from goalgan_core.errors import GoalGANError
+    from goalgan_core.study.canonical import stale
+
+    try:
+        return not stale(path, spec, scale, profile)
+    except (GoalGANError, KeyError, TypeError, ValueError, OSError):
+        return False
 
 
 def projection(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
