@@ -75,6 +75,32 @@ def sections_unread(method: str) -> tuple[str, ...]:
     return tuple(section for section, readers in SECTIONS_READ.items() if method not in readers)
 
 
+TEACHER_KEYS_READ: dict[str, tuple[str, ...]] = {
+    "alp_": ("alp-gmm", "alp-gmm-informed"),
+    "covar_": ("covar-gmm",),
+    "riac_": ("riac", "riac-informed"),
+    "mega_": ("mega", *BEYOND_VARIANTS),
+}
+"""The teacher section's keys by prefix, with the teachers that read them (the informed variants
+draw their random share from MEGA's pool of achieved goals: ``mega_per_iteration``,
+``mega_buffer``). Every other teacher key (``n_goals``, ``random_ratio``, ``random_source``)
+counts as read by every teacher."""
+
+
+def reads(method: str, key: str) -> bool:
+    """Whether a built-in method's run reads the dotted config key (``sections_unread``, and within
+    the teacher section ``TEACHER_KEYS_READ``); a user's method reads every key."""
+    if method not in METHODS_BY_NAME:
+        return True
+    section, _, name = key.partition(".")
+    if section in sections_unread(method):
+        return False
+    if section == "teacher":
+        return next((method in readers for prefix, readers in TEACHER_KEYS_READ.items() if name.startswith(prefix)),
+                    True)
+    return True
+
+
 USER_METHODS: dict[str, MethodSpec] = {}
 """Methods registered in this process (``goalgan_core.register_method``; group ``user``)."""
 

@@ -57,6 +57,54 @@ def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
     assert canonical.stale(current, SPECS[0], SCALE, PROFILE)
 
 
+def test_a_teacher_run_is_held_to_the_keys_its_teacher_reads_and_the_report_names_the_others(tmp_path):
+    """An ALP-GMM run stored with another Covar-GMM default is current (ALP-GMM never reads it);
+    one with another ALP-GMM window is not, and its config label names that key; an older TRPO
+    route reads "TRPO route"."""
+    spec = RunSpec("point-nd", "alp-gmm", 0, 2)
+    run = run_path(tmp_path, SCALE, PROFILE, spec)
+    RunStore(run).create(config_of(spec, SCALE, PROFILE), resume=False)
+    _edit_manifest(run, lambda m: m.update(numerics={"mode": "pinned", "pin": numerics.PIN}))
+    assert canonical.config_label(run) == "today's" and not canonical.stale(run, spec, SCALE, PROFILE)
+    _edit_manifest(run, lambda m: m["config"]["teacher"].update(covar_components=[5, 6, 7]))
+    assert canonical.config_label(run) == "today's" and not canonical.stale(run, spec, SCALE, PROFILE)
+    window = config_of(spec, SCALE, PROFILE).teacher.alp_window
+    _edit_manifest(run, lambda m: m["config"]["teacher"].update(alp_window=window + 1))
+    assert canonical.config_drift(run, spec, SCALE, PROFILE) == ["teacher.alp_window"]
+    assert canonical.stale(run, spec, SCALE, PROFILE)
+    _edit_manifest(run, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: whole batch
+    assert canonical.config_label(run) == "older: TRPO route, teacher.alp_window"
+
+
+def test_each_teacher_reads_only_its_own_keys_of_the_teacher_section():
+    from goalgan_core.methods import reads
+
+    assert reads("alp-gmm", "teacher.alp_window") and not reads("alp-gmm", "teacher.covar_components")
+    assert reads("covar-gmm", "teacher.covar_components") and not reads("covar-gmm", "teacher.mega_candidates")
+    assert reads("riac-informed", "teacher.mega_buffer") and not reads("riac", "teacher.mega_buffer")
+    assert all(reads(m, "teacher.random_ratio") for m in ("alp-gmm", "covar-gmm", "riac", "mega"))
+    assert not reads("goal-gan", "teacher.n_goals") and reads("goal-gan", "trpo.chunk_rows")
+    assert reads("mine:factory", "teacher.covar_components")  # a user's method may read any key
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method, other_key", [("alp-gmm", "teacher.covar_window=5"),
+                                               ("covar-gmm", "teacher.alp_window=4"),
+                                               ("riac", "teacher.mega_candidates=3"),
+                                               ("mega", "teacher.riac_max_region=7")])
+def test_a_teacher_computes_the_same_with_another_teachers_key_changed(tmp_path, method, other_key):
+    """What ``methods.reads`` claims, run: another teacher's key changes none of this one's numbers."""
+    from goalgan_core.cli import main
+
+    args = ["run", "--env", "point-nd", "--dim", "2", "--method", method, "--scale", "smoke", "--seed", "0",
+            "--until-iteration", "3", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "default")]) == 0
+    assert main([*args, "--set", other_key, "--out", str(tmp_path / "changed")]) == 0
+    default, changed = (RunStore(tmp_path / d).read_metrics().drop(columns="wall_time_s") for d in ("default", "changed"))
+    assert len(default) == 4
+    assert default.equals(changed)
+
+
 @pytest.mark.slow
 def test_a_stale_run_is_recomputed_beside_the_stored_one_and_replaces_it_once_finished(tree):
     spec = SPECS[1]

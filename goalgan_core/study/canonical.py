@@ -27,7 +27,7 @@ from typing import Callable, Optional, Sequence
 
 from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
-from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, sections_unread
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, reads
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, config_of, run_name
@@ -64,19 +64,57 @@ def overrides(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: s
 
 def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
     """Whether a stored run was computed otherwise than today's code computes its spec: other
-    numerics than the pin of today, or another config (route keys included; its length aside,
-    ``overrides``; the sections its method never reads aside, ``methods.sections_unread``)."""
-    store = RunStore(run_dir)
-    manifest = store.read_manifest()
-    recorded = manifest.get("numerics") or {}
+    numerics than the pin of today, or another config where its method reads it (``config_drift``)."""
+    recorded = RunStore(run_dir).read_manifest().get("numerics") or {}
     if recorded.get("mode") != "pinned" or recorded.get("pin") != numerics.PIN:
         return True
-    today = config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile)).to_dict()
-    stored = store.read_config(manifest).to_dict()
-    for section in sections_unread(spec.method):  # e.g. a teacher default changes no Goal GAN run
-        stored.pop(section, None)
-        today.pop(section, None)
-    return stored != today
+    return bool(config_drift(run_dir, spec, scale, profile))
+
+
+def config_drift(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> list[str]:
+    """The dotted config keys a stored run records otherwise than the config today's code builds
+    for its spec (route keys included; its length aside, ``overrides``; the keys its method never
+    reads aside, ``methods.reads``: a teacher default changes no Goal GAN run, Covar-GMM's no
+    ALP-GMM run)."""
+    store = RunStore(run_dir)
+    today = _flat(config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile)).to_dict())
+    stored = _flat(store.read_config().to_dict())
+    return sorted(key for key in set(today) | set(stored)
+                  if reads(spec.method, key) and today.get(key, _MISSING) != stored.get(key, _MISSING))
+
+
+_MISSING = object()
+
+
+def _flat(config: dict, prefix: str = "") -> dict[str, object]:
+    out: dict[str, object] = {}
+    for key, value in config.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def config_label(run_dir: str | Path) -> str:
+    """How a stored run's config stands against today's code, for the reports: "today's", or
+    "older: " and the keys that differ (``config_drift``; the TRPO route keys as "TRPO route"),
+    e.g. "older: TRPO route, teacher.covar_components"; "-" for a run of a method or task today's
+    code does not know. The run's spec, scale and profile come from its place in the tree
+    (``<scale>/<profile>/<task>/<method>/seed_N``)."""
+    from goalgan_core.config import ROUTE_KEYS
+
+    run = Path(run_dir)
+    env, dim = task_env_dim(run.parent.parent.name)
+    spec = RunSpec(env, run.parent.name, int(run.name.split("_", 1)[1]), dim if env == "point-nd" else None)
+    try:
+        drift = config_drift(run, spec, run.parents[3].name, run.parents[2].name)
+    except (GoalGANError, KeyError, TypeError, ValueError, IndexError):
+        return "-"
+    if not drift:
+        return "today's"
+    keys = (["TRPO route"] if any(k in ROUTE_KEYS for k in drift) else []) + [k for k in drift if k not in ROUTE_KEYS]
+    return "older: " + ", ".join(keys)
 
 
 def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:

@@ -21,7 +21,8 @@ from goalgan_core.study.stats import BOOTSTRAP
 
 
 SUMMARY_KEY = ["profile", "task", "method"]
-SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "numerics", "wall time per run (s)"]
+SUMMARY_COLUMNS = ["outer iterations", "coverage (mean)", "interval", "per seed", "numerics", "config",
+                   "wall time per run (s)"]
 
 
 def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
@@ -38,7 +39,7 @@ def summary_table(metrics: pd.DataFrame, profile: str) -> pd.DataFrame:
                      "outer iterations": str(int(group["outer_iteration"].min())), "coverage (mean)": f"{mean:.3f}",
                      "interval": str(interval or "- (one seed)"),
                      "per seed": ", ".join(f"{int(s)}: {c:.3f}" for s, c in zip(group["seed"], group["coverage"])),
-                     "numerics": _numerics(group),
+                     "numerics": _numerics(group), "config": _config(group),
                      "wall time per run (s)": f"{group['wall_time_s'].mean():.0f}"})
     return pd.DataFrame(rows, columns=SUMMARY_KEY + SUMMARY_COLUMNS)
 
@@ -47,13 +48,26 @@ def _numerics(group: pd.DataFrame) -> str:
     """Which numerics the group's runs were computed with (``results_tree.numerics_of``): one label
     where all agree ('pin 2'), else each label with the seeds that have it ('pin 2: 1, 2; native: 0'),
     so a mean over seeds of mixed computations says so."""
+    return _per_seed(group, numerics_label, lambda label: (label == "native", label))
+
+
+def _config(group: pd.DataFrame) -> str:
+    """How the group's runs' configs stand against today's code (``canonical.config_label``):
+    "today's", or the keys an older run records otherwise, per seed where they differ, so a cell
+    computed with earlier defaults or routes says so."""
+    from goalgan_core.study.canonical import config_label
+
+    return _per_seed(group, config_label, lambda label: (label != "today's", label))
+
+
+def _per_seed(group: pd.DataFrame, label_of, order) -> str:
     if "run_dir" not in group:  # a table not read from a results tree
         return "-"
-    labels = {int(seed): numerics_label(run) for seed, run in zip(group["seed"], group["run_dir"])}
+    labels = {int(seed): label_of(run) for seed, run in zip(group["seed"], group["run_dir"])}
     if len(set(labels.values())) == 1:
         return next(iter(labels.values()))
     return "; ".join(f"{label}: {', '.join(str(s) for s, l in labels.items() if l == label)}"
-                     for label in sorted(set(labels.values()), key=lambda l: (l == "native", l)))
+                     for label in sorted(set(labels.values()), key=order))
 
 
 def keep_other_rows(old: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
@@ -75,7 +89,9 @@ def summary_markdown(table: pd.DataFrame, scale: str) -> str:
                  "Generated from the runs in the results tree; mean over seeds with an interval: from 5 seeds "
                  f"on a bootstrap interval ({BOOTSTRAP}), with 2-4 seeds their range. numerics: the pin the "
                  "runs were computed under ('native': before the pin, so a run recomputes bit for bit on its own "
-                 "CPU kind only; docs/figures.md), per seed where they differ.", "",
+                 "CPU kind only; docs/figures.md), per seed where they differ. config: \"today's\" where a run's "
+                 "config is the one today's code builds for it, else the keys its method reads that it records "
+                 "otherwise (earlier defaults or TRPO route; docs/figures.md says which grid recomputes them).", "",
                  "| task | method | " + " | ".join(SUMMARY_COLUMNS) + " |", "| --- | --- |" + " --- |" * len(SUMMARY_COLUMNS)]
         lines += ["| " + " | ".join(str(r[c]) for c in ["task", "method", *SUMMARY_COLUMNS]) + " |"
                   for _, r in rows.iterrows()]

@@ -49,29 +49,44 @@ def _seeds(row: pd.Series) -> int:
 
 
 def run_rows(summary: pd.DataFrame, tasks: Sequence[str], methods: Sequence[str]) -> str:
-    """One row per (task, method) with finished runs: iterations, mean, interval, each seed, numerics."""
-    lines = ["| task | method | outer iterations | final coverage (mean) | interval | per seed | numerics |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    """One row per (task, method) with finished runs: iterations, mean, interval, each seed,
+    numerics and config (SUMMARY's columns)."""
+    lines = ["| task | method | outer iterations | final coverage (mean) | interval | per seed | numerics | config |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for task in tasks:
         for method in methods:
             rows = summary[(summary["task"] == task) & (summary["method"] == method)]
             for _, r in rows.iterrows():
                 lines.append(f"| {task} | {method} | {r['outer iterations']} | {r['coverage (mean)']} | "
-                             f"{r['interval']} | {r['per seed']} | {r.get('numerics', '') or '-'} |")
+                             f"{r['interval']} | {r['per seed']} | {r.get('numerics', '') or '-'} | "
+                             f"{r.get('config', '') or '-'} |")
     return "\n".join(lines) if len(lines) > 2 else "(no finished runs)"
 
 
 def teacher_pivot(summary: pd.DataFrame) -> str:
-    """Method x task: the mean final coverage over the finished seeds (their count in brackets)."""
+    """Method x task: the mean final coverage over the finished seeds (their count in brackets),
+    marked † where some of the cell's runs were computed with an older config than today's code
+    builds (SUMMARY's config column), with a line saying so under the table."""
     tasks = [t for t in POINT_MASS if (summary["task"] == t).any()]
     lines = ["| method | " + " | ".join(tasks) + " |", "| --- |" + " --- |" * len(tasks)]
+    older = False
     for method in TEACHERS:
         cells = []
         for task in tasks:
             rows = summary[(summary["task"] == task) & (summary["method"] == method)]
-            cells.append(f"{float(rows.iloc[0]['coverage (mean)']):.2f} ({_seeds(rows.iloc[0])})" if len(rows) else "-")
+            if not len(rows):
+                cells.append("-")
+                continue
+            row = rows.iloc[0]
+            mark = "" if row.get("config", "today's") in ("today's", "-", "") else " †"
+            older |= bool(mark)
+            cells.append(f"{float(row['coverage (mean)']):.2f} ({_seeds(row)}){mark}")
         if any(c != "-" for c in cells):
             lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    if older:
+        lines += ["", "† some of the cell's runs were computed with an older config (earlier defaults or TRPO "
+                  "route) than today's code builds; SUMMARY.md's config column names the keys, and the canonical "
+                  "recompute replaces those runs."]
     return "\n".join(lines)
 
 
