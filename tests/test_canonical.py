@@ -73,7 +73,7 @@ def test_a_teacher_run_is_held_to_the_keys_its_teacher_reads_and_the_report_name
     assert canonical.config_drift(run, spec, SCALE, PROFILE) == ["teacher.alp_window"]
     assert canonical.stale(run, spec, SCALE, PROFILE)
     _edit_manifest(run, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: whole batch
-    assert canonical.config_label(run) == "older: TRPO route, teacher.alp_window"
+    assert canonical.config_label(run) == "older (TRPO route, teacher.alp_window)"
 
 
 def test_each_teacher_reads_only_its_own_keys_of_the_teacher_section():

@@ -98,8 +98,8 @@ def _flat(config: dict, prefix: str = "") -> dict[str, object]:
 
 def config_label(run_dir: str | Path) -> str:
     """How a stored run's config stands against today's code, for the reports: "today's", or
-    "older: " and the keys that differ (``config_drift``; the TRPO route keys as "TRPO route"),
-    e.g. "older: TRPO route, teacher.covar_components"; "-" for a run of a method or task today's
+    "older" with the keys that differ (``config_drift``; the TRPO route keys as "TRPO route"),
+    e.g. "older (TRPO route, teacher.covar_components)"; "-" for a run of a method or task today's
     code does not know. The run's spec, scale and profile come from its place in the tree
     (``<scale>/<profile>/<task>/<method>/seed_N``)."""
     from goalgan_core.config import ROUTE_KEYS
@@ -114,7 +114,7 @@ def config_label(run_dir: str | Path) -> str:
     if not drift:
         return "today's"
     keys = (["TRPO route"] if any(k in ROUTE_KEYS for k in drift) else []) + [k for k in drift if k not in ROUTE_KEYS]
-    return "older: " + ", ".join(keys)
+    return f"older ({', '.join(keys)})"
 
 
 def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
