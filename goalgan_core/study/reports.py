@@ -182,7 +182,7 @@ PANELS = ("baselines", "ablations", "variants")
 def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
     """Each finished Ant run of the paper's methods: its coverage at the scale's
     ``ANT_SEED_ITERATIONS`` (or the last iteration it reached, marked), the mean of its last 10
-    iterations and its numerics; at the paper scale also the paper's mean curve of its method
+    iterations, its numerics and its config (``_config``); at the paper scale also the paper's mean curve of its method
     (Fig. 2, ``reproduction.paper_curves``) at the same iterations (linear between its digitised
     points) and 'apart', the mean absolute difference from that curve over its points from 10 to
     the run's last. With 1-3 seeds a method, a reader needs each seed, not only their mean."""
@@ -192,7 +192,7 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
     at_text = " / ".join(str(i) for i in iterations)
     against_paper = scale == "paper"
     columns = ["task", "method", "seed", f"coverage at {at_text}", "last 10",
-               *([f"paper at {at_text}", "apart"] if against_paper else []), "numerics"]
+               *([f"paper at {at_text}", "apart"] if against_paper else []), "numerics", "config"]
     curves = paper_curves() if against_paper else None
     order = {m: i for i, m in enumerate(ANT_METHOD_ORDER)}
     ant = metrics[metrics["task"].isin(("ant-maze", "free-ant")) & metrics["method"].isin(ANT_METHOD_ORDER)] \
@@ -211,7 +211,8 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
             if against_paper:
                 paper.append(f"{np.interp(at, curve.index, curve.to_numpy()):.2f}{mark}" if len(curve) else "-")
         row = {"task": task, "method": method, "seed": str(int(seed)), f"coverage at {at_text}": " / ".join(ours),
-               "last 10": f"{run.iloc[-10:].mean():.2f}", "numerics": _numerics(rows_of_run.head(1))}
+               "last 10": f"{run.iloc[-10:].mean():.2f}", "numerics": _numerics(rows_of_run.head(1)),
+               "config": _config(rows_of_run.head(1))}
         if against_paper:
             span = curve[(curve.index >= 10) & (curve.index <= last)]
             row[f"paper at {at_text}"] = " / ".join(paper)
