@@ -182,9 +182,9 @@ PANELS = ("baselines", "ablations", "variants")
 def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
     """Each finished Ant run of the paper's methods: its coverage at the scale's
     ``ANT_SEED_ITERATIONS`` (or the last iteration it reached, marked), the mean of its last 10
-    iterations, its numerics and its config (``_config``); at the paper scale also the paper's mean curve of its method
-    (Fig. 2, ``reproduction.paper_curves``) at the same iterations (linear between its digitised
-    points) and 'apart', the mean absolute difference from that curve over its points from 10 to
+    iterations, its numerics and its config (``_config``); at the paper scale also the paper's
+    mean curve of its method (Fig. 2, ``reproduction.paper_curves``) at the same iterations
+    (linear between its digitised points) and 'apart', the mean absolute difference from that curve over its points from 10 to
     the run's last. With 1-3 seeds a method, a reader needs each seed, not only their mean."""
     from goalgan_core.study.reproduction import paper_curves
 
