@@ -296,7 +296,7 @@ def _grid(args: argparse.Namespace) -> int:
         import pandas as pd
 
         rows = chosen.status(args.out)
-        table = pd.DataFrame(rows)
+        table = pd.DataFrame(rows).fillna("")  # a column only some rows have (the recomputes' "why")
         print((table if args.dry_run or table.empty else table.drop(columns="left_h")).to_string(index=False), flush=True)
         if args.dry_run:
             print(f"about {sum(r['left_h'] for r in rows):.1f} core-hours left (each run at its method's measured "

@@ -57,6 +57,16 @@ def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
     assert canonical.stale(current, SPECS[0], SCALE, PROFILE)
 
 
+def test_the_status_says_why_each_stale_run_is_stale(tree):
+    current, other = (run_path(tree, SCALE, PROFILE, s) for s in SPECS)
+    _edit_manifest(other, lambda m: m["numerics"].update(pin=numerics.PIN - 1))
+    assert [(r["run"], r["why"]) for r in canonical.stale_status(tree, SCALE, PROFILE)] == \
+        [("point-nd-2/uniform/seed_1", f"pin {numerics.PIN - 1}")]
+    _edit_manifest(other, lambda m: (m.pop("numerics"), m["config"]["trpo"].pop("chunk_rows")))
+    assert canonical.why(other) == "native; older (TRPO route)"
+    assert canonical.why(current) == "-"  # not stale
+
+
 def test_a_teacher_run_is_held_to_the_keys_its_teacher_reads_and_the_report_names_the_others(tmp_path):
     """An ALP-GMM run stored with another Covar-GMM default is current (ALP-GMM never reads it);
     one with another ALP-GMM window is not, and its config label names that key; an older TRPO

@@ -221,14 +221,25 @@ def promote(results: str | Path, spec: RunSpec, scale: str = SCALE, profile: str
 
 def stale_status(results: str | Path, scale: str = SCALE, profile: str = PROFILE,
                  tasks: Optional[Sequence[str]] = None) -> list[dict]:
-    """Each stale run with its iterations recomputed so far and its total, in recompute order."""
+    """Each stale run with its iterations recomputed so far, its total, and why it is stale (``why``),
+    in recompute order."""
     rows = []
     for spec in specs(results, scale, profile, tasks):
         staged = run_path(staging(results), scale, profile, spec)
-        extra = overrides(run_path(results, scale, profile, spec), spec, scale, profile)
+        stored = run_path(results, scale, profile, spec)
+        extra = overrides(stored, spec, scale, profile)
         rows.append({"run": run_name(spec), "spec": spec, "done": max(0, stored_iterations(staged)),
-                     "total": config_of(spec, scale, profile, extra).run.outer_iterations})
+                     "total": config_of(spec, scale, profile, extra).run.outer_iterations, "why": why(stored)})
     return rows
+
+
+def why(run_dir: str | Path) -> str:
+    """Why a stored run is stale, in the reports' words: its numerics where they are not today's
+    pin ("native", "pin 1"), its config where it is not today's ("older (TRPO route)")."""
+    label = numerics_of(RunStore(run_dir).read_manifest())
+    config = config_label(run_dir)
+    parts = ([] if label == f"pin {numerics.PIN}" else [label]) + ([] if config == "today's" else [config])
+    return "; ".join(parts) or "-"
 
 
 def recompute(results: str | Path, threads: int = 1, deadline: Optional[float] = None,
