@@ -147,6 +147,17 @@ def test_a_stale_run_is_recomputed_beside_the_stored_one_and_replaces_it_once_fi
         assert moved.loc[0, f"{when}_last10"] == pytest.approx(coverage.iloc[-10:].mean(), abs=1e-4)
 
 
+def test_the_record_of_a_move_names_the_defaults_the_stored_run_had_that_today_has_changed(tree):
+    import pandas as pd
+
+    current, other = (run_path(tree, SCALE, PROFILE, s) for s in SPECS)
+    max_kl = config_of(SPECS[1], SCALE, PROFILE).trpo.max_kl
+    _edit_manifest(other, lambda m: m["config"]["trpo"].update(max_kl=max_kl / 2))
+    canonical.record_move(tree, SPECS[1], other, current, SCALE, PROFILE)
+    moved = pd.read_csv(canonical.staging(tree) / canonical.MOVED, keep_default_na=False)
+    assert moved.loc[0, "stored_defaults"] == "trpo.max_kl" and moved.loc[0, "stored_route"].startswith("chunked")
+
+
 def test_the_staging_tree_is_not_a_shipped_run(tree):
     from goalgan_core.study.reproduce import shipped_runs
 

@@ -84,3 +84,7 @@ def test_the_moved_table_sets_each_change_beside_the_seeds_spread():
     # means 0.700 -> 0.750: +0.050; seed 1 moved most (+0.2); recomputed seeds 0.70-0.80; last 10 +0.050
     assert row == ("| quick | point-maze | goal-gan | 0, 1 | native, whole batch | 0.700 -> 0.750 | +0.050 | +0.200 | "
                    "0.70-0.80 | +0.050 |")
+    # a rerun under a changed default says so beside the numerics and route it was computed with
+    moved["stored_defaults"] = ["teacher.riac_empty_mutation teacher.riac_progress", ""]
+    assert moved_table(moved).splitlines()[2].split(" | ")[4] == (
+        "native, whole batch; native, whole batch, older teacher.riac_empty_mutation, teacher.riac_progress")

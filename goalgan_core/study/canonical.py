@@ -46,7 +46,11 @@ beside the recomputed one's, with the numerics and TRPO route the stored one was
 (``record_move``); docs/results.md's table of what the recompute moved is generated from it."""
 
 MOVED_COLUMNS = ("scale", "profile", "task", "method", "seed", "outer_iterations", "stored_numerics",
-                 "stored_route", "stored_final", "stored_last10", "recomputed_final", "recomputed_last10")
+                 "stored_route", "stored_defaults", "stored_final", "stored_last10", "recomputed_final",
+                 "recomputed_last10")
+"""``stored_defaults``: the config keys other than the route's that the stored run recorded
+otherwise than today's code builds (``config_drift``, space-separated; empty where none): a
+rerun under a teacher's changed default moves for that reason, not for the recompute's."""
 
 FIRST = (RunSpec("point-maze", "goal-gan", 0),)
 """Recomputed before every other: the run the README's command reproduces and ``make figures``
@@ -94,6 +98,14 @@ def _flat(config: dict, prefix: str = "") -> dict[str, object]:
         else:
             out[f"{prefix}{key}"] = value
     return out
+
+
+def defaults_drift(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> list[str]:
+    """``config_drift`` without the route keys: the defaults a stored run was computed with that
+    today's code has changed."""
+    from goalgan_core.config import ROUTE_KEYS
+
+    return [key for key in config_drift(run_dir, spec, scale, profile) if key not in ROUTE_KEYS]
 
 
 def config_label(run_dir: str | Path) -> str:
@@ -183,10 +195,14 @@ def record_move(results: str | Path, spec: RunSpec, stored: Path, recomputed: Pa
     row = {"scale": scale, "profile": profile, "task": spec.task, "method": spec.method, "seed": spec.seed,
            "outer_iterations": int(RunStore(recomputed).read_manifest()["config"]["run"]["outer_iterations"]),
            "stored_numerics": numerics_of(manifest), "stored_route": route_of(manifest),
+           "stored_defaults": " ".join(defaults_drift(stored, spec, scale, profile)),
            "stored_final": round(old_final, 4), "stored_last10": round(old_last, 4),
            "recomputed_final": round(new_final, 4), "recomputed_last10": round(new_last, 4)}
     path = staging(results) / MOVED
-    table = pd.read_csv(path) if path.exists() else pd.DataFrame(columns=MOVED_COLUMNS)
+    table = pd.read_csv(path, keep_default_na=False) if path.exists() else pd.DataFrame(columns=MOVED_COLUMNS)
+    for column in MOVED_COLUMNS:  # a row recorded before the column existed: not recorded
+        if column not in table:
+            table[column] = ""
     key = ["scale", "profile", "task", "method", "seed"]
     same = (table[key].astype(str) == pd.Series({k: str(row[k]) for k in key})).all(axis=1)
     kept = table[~same]  # an empty table is not concatenated (pandas would drop its column dtypes)

@@ -92,7 +92,7 @@ def teacher_pivot(summary: pd.DataFrame) -> str:
 
 def moved_table(moved: pd.DataFrame) -> str:
     """Per (scale, task, method) recomputed: the seeds recomputed, how the stored runs had been
-    computed, the mean final coverage stored and recomputed over those seeds, the change, the
+    computed (numerics, route, and the defaults today's code has changed since), the mean final coverage stored and recomputed over those seeds, the change, the
     largest change of one seed, and the recomputed seeds' range (the seeds' own spread)."""
     if moved.empty:
         return "(no run recomputed yet)"
@@ -102,7 +102,9 @@ def moved_table(moved: pd.DataFrame) -> str:
     for (scale, task, method), g in moved.groupby(["scale", "task", "method"], sort=True):
         change = g["recomputed_final"] - g["stored_final"]
         largest = change.iloc[change.abs().to_numpy().argmax()]
-        stored_as = "; ".join(sorted({f"{n}, {r}" for n, r in zip(g["stored_numerics"], g["stored_route"])}))
+        defaults = g["stored_defaults"] if "stored_defaults" in g else [""] * len(g)
+        stored_as = "; ".join(sorted({f"{n}, {r}" + (f", older {d.replace(' ', ', ')}" if d else "")
+                                      for n, r, d in zip(g["stored_numerics"], g["stored_route"], defaults)}))
         lines.append(f"| {scale} | {task} | {method} | {', '.join(str(s) for s in sorted(g['seed']))} | {stored_as} | "
                      f"{g['stored_final'].mean():.3f} -> {g['recomputed_final'].mean():.3f} | {change.mean():+.3f} | "
                      f"{largest:+.3f} | {g['recomputed_final'].min():.2f}-{g['recomputed_final'].max():.2f} | "
@@ -141,7 +143,7 @@ def tables(figures_root: Path) -> dict[str, str]:
     """Each generated table of docs/results.md by name."""
     quick, paper = _summary(figures_root, "quick"), _summary(figures_root, "paper")
     moved_path = Path(figures_root) / "RECOMPUTED.csv"
-    moved = pd.read_csv(moved_path) if moved_path.exists() else pd.DataFrame()
+    moved = pd.read_csv(moved_path, keep_default_na=False) if moved_path.exists() else pd.DataFrame()
     return {
         "point-mass": run_rows(quick, POINT_MASS, PAPER_METHODS),
         "ant-quick": run_rows(quick, ANT, (*PAPER_METHODS, *BEYOND_METHODS)),
