@@ -9,7 +9,7 @@ import pytest
 
 from goalgan_core import numerics
 from goalgan_core.results import RunStore
-from goalgan_core.study import canonical
+from goalgan_core.study import canonical, staleness
 from goalgan_core.study.grid import RunSpec, config_of
 from goalgan_core.study.results_tree import finished, run_path
 from goalgan_core.study.sweep import run_sweep
@@ -34,27 +34,27 @@ def tree(tmp_path):
 
 def test_a_run_is_stale_where_its_pin_or_its_route_is_not_todays(tree):
     current, other = (run_path(tree, SCALE, PROFILE, s) for s in SPECS)
-    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)
+    assert not staleness.stale(current, SPECS[0], SCALE, PROFILE)
     assert canonical.specs(tree, SCALE, PROFILE) == []
 
     _edit_manifest(other, lambda m: m["numerics"].update(pin=numerics.PIN - 1))
-    assert canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    assert staleness.stale(other, SPECS[1], SCALE, PROFILE)
     _edit_manifest(other, lambda m: m["numerics"].update(pin=numerics.PIN))
-    assert not canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    assert not staleness.stale(other, SPECS[1], SCALE, PROFILE)
     _edit_manifest(other, lambda m: m.pop("numerics"))  # computed before the pin existed
-    assert canonical.stale(other, SPECS[1], SCALE, PROFILE)
+    assert staleness.stale(other, SPECS[1], SCALE, PROFILE)
     assert canonical.specs(tree, SCALE, PROFILE) == [SPECS[1]]
 
     length = config_of(SPECS[0], SCALE, PROFILE).run.outer_iterations
     _edit_manifest(current, lambda m: m["config"]["run"].update(outer_iterations=length - 1))
-    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)  # a run's length is its stop rule: kept
-    assert canonical.overrides(current, SPECS[0], SCALE, PROFILE) == {"run.outer_iterations": str(length - 1)}
+    assert not staleness.stale(current, SPECS[0], SCALE, PROFILE)  # a run's length is its stop rule: kept
+    assert staleness.overrides(current, SPECS[0], SCALE, PROFILE) == {"run.outer_iterations": str(length - 1)}
     # a section the method never reads: a teacher default changed since changes no uniform run
     _edit_manifest(current, lambda m: m["config"]["teacher"].update(covar_components=[5, 6, 7]))
-    assert not canonical.stale(current, SPECS[0], SCALE, PROFILE)
+    assert not staleness.stale(current, SPECS[0], SCALE, PROFILE)
     _edit_manifest(current, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: route 0
     assert config_of(SPECS[0], SCALE, PROFILE).trpo.chunk_rows != 0
-    assert canonical.stale(current, SPECS[0], SCALE, PROFILE)
+    assert staleness.stale(current, SPECS[0], SCALE, PROFILE)
 
 
 def test_the_status_says_why_each_stale_run_is_stale(tree):
@@ -63,8 +63,8 @@ def test_the_status_says_why_each_stale_run_is_stale(tree):
     assert [(r["run"], r["why"]) for r in canonical.stale_status(tree, SCALE, PROFILE)] == \
         [("point-nd-2/uniform/seed_1", f"pin {numerics.PIN - 1}")]
     _edit_manifest(other, lambda m: (m.pop("numerics"), m["config"]["trpo"].pop("chunk_rows")))
-    assert canonical.why(other) == "native; older (TRPO route)"
-    assert canonical.why(current) == "-"  # not stale
+    assert staleness.why(other) == "native; older (TRPO route)"
+    assert staleness.why(current) == "-"  # not stale
 
 
 def test_a_teacher_run_is_held_to_the_keys_its_teacher_reads_and_the_report_names_the_others(tmp_path):
@@ -75,15 +75,15 @@ def test_a_teacher_run_is_held_to_the_keys_its_teacher_reads_and_the_report_name
     run = run_path(tmp_path, SCALE, PROFILE, spec)
     RunStore(run).create(config_of(spec, SCALE, PROFILE), resume=False)
     _edit_manifest(run, lambda m: m.update(numerics={"mode": "pinned", "pin": numerics.PIN}))
-    assert canonical.config_label(run) == "today's" and not canonical.stale(run, spec, SCALE, PROFILE)
+    assert staleness.config_label(run) == "today's" and not staleness.stale(run, spec, SCALE, PROFILE)
     _edit_manifest(run, lambda m: m["config"]["teacher"].update(covar_components=[5, 6, 7]))
-    assert canonical.config_label(run) == "today's" and not canonical.stale(run, spec, SCALE, PROFILE)
+    assert staleness.config_label(run) == "today's" and not staleness.stale(run, spec, SCALE, PROFILE)
     window = config_of(spec, SCALE, PROFILE).teacher.alp_window
     _edit_manifest(run, lambda m: m["config"]["teacher"].update(alp_window=window + 1))
-    assert canonical.config_drift(run, spec, SCALE, PROFILE) == ["teacher.alp_window"]
-    assert canonical.stale(run, spec, SCALE, PROFILE)
+    assert staleness.config_drift(run, spec, SCALE, PROFILE) == ["teacher.alp_window"]
+    assert staleness.stale(run, spec, SCALE, PROFILE)
     _edit_manifest(run, lambda m: m["config"]["trpo"].pop("chunk_rows"))  # stored before the key: whole batch
-    assert canonical.config_label(run) == "older (TRPO route, teacher.alp_window)"
+    assert staleness.config_label(run) == "older (TRPO route, teacher.alp_window)"
 
 
 def test_each_teacher_reads_only_its_own_keys_of_the_teacher_section():
@@ -188,7 +188,7 @@ def test_the_readme_command_gives_the_shipped_runs_numbers(tmp_path, env, method
     if numerics.cpu_kind() not in held:  # as the reference runs' test: a kind the pin is not known to hold on
         pytest.skip(f"CPU kind {numerics.cpu_kind()!r} not in held_on.json: check the reference runs first")
     shipped = _shipped(env, method, seed)
-    assert not canonical.stale(shipped, RunSpec(env, method, seed))  # recomputed under today's pin and routes
+    assert not staleness.stale(shipped, RunSpec(env, method, seed))  # recomputed under today's pin and routes
     out = tmp_path / "run"
     assert main(["run", "--env", env, "--method", method, "--scale", "quick", "--seed", str(seed),
                  "--until-iteration", str(iterations), "--out", str(out), "--no-progress"]) == 0

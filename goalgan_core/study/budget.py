@@ -65,7 +65,7 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
 def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
     """Per (task, method), from its first run stored in ``out`` at ``scale``: ``costs.run_costs``;
     a run computed as today's code computes it first (today's numerics pin and config, routes
-    included: ``canonical.stale``), since a run on an older route or with older defaults may have
+    included: ``staleness.stale``), since a run on an older route or with older defaults may have
     been slower or faster, and the canonical recompute prices its rerun."""
     from goalgan_core.study.costs import run_costs
 
@@ -86,10 +86,10 @@ def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
 
 
 def _current(path: Path, spec: RunSpec, scale: str, profile: str) -> bool:
-    """Whether a stored run was computed as today's code computes its spec (not ``canonical.stale``);
+    """Whether a stored run was computed as today's code computes its spec (not ``staleness.stale``);
     False for a run whose config today's code cannot read."""
     from goalgan_core.errors import GoalGANError
-    from goalgan_core.study.canonical import stale
+    from goalgan_core.study.staleness import stale
 
     try:
         return not stale(path, spec, scale, profile)

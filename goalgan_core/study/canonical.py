@@ -4,10 +4,10 @@ from its seed and put in its place, so that a run of the README's command gives 
 numbers and ``goalgan reproduce`` says identical for every shipped run on every CPU kind the pin
 holds on.
 
-A stored run is *stale* (``stale``) where its config.json records other numerics than the pin of
-today (``numerics.PIN``, pinned mode) or a config other than the one ``goalgan run`` builds for
-its (task, method, seed) today, route keys included (``config.ROUTE_KEYS``: the whole-batch
-point-mass TRPO, torch's products or forward passes). A run that is current is left alone.
+A stored run is *stale* (``staleness.stale``) where its config.json records other numerics than
+the pin of today or a config other than the one ``goalgan run`` builds for its (task, method,
+seed) today where its method reads it, route keys included (the whole-batch point-mass TRPO,
+torch's products or forward passes). A run that is current is left alone.
 
 Each stale run is recomputed into the staging tree ``<results>/canonical/`` (the same layout),
 one run after another, resumably, and the moment it finishes it replaces the stored run
@@ -25,13 +25,13 @@ import shutil
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
-from goalgan_core import numerics
 from goalgan_core.errors import GoalGANError
-from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS, reads
+from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
 from goalgan_core.results import RunStore
 from goalgan_core.study import sweep
 from goalgan_core.study.grid import RunSpec, config_of, run_name
 from goalgan_core.study.results_tree import finished, numerics_of, route_of, run_path, stored_iterations, task_env_dim
+from goalgan_core.study.staleness import defaults_drift, overrides, stale, why
 
 SCALE, PROFILE = "quick", "code"
 
@@ -55,78 +55,6 @@ rerun under a teacher's changed default moves for that reason, not for the recom
 FIRST = (RunSpec("point-maze", "goal-gan", 0),)
 """Recomputed before every other: the run the README's command reproduces and ``make figures``
 spot-checks."""
-
-
-def overrides(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> dict[str, str]:
-    """What a stored run's recompute sets beside its spec's config: its length, where the run was
-    made to stop elsewhere (the paper-budget oracle at the end of the paper's curve). How long a
-    run goes is its stop rule, not how it computes, so it is kept, not judged."""
-    stored = int(RunStore(run_dir).read_manifest()["config"]["run"]["outer_iterations"])
-    default = config_of(spec, scale, profile).run.outer_iterations
-    return {} if stored == default else {"run.outer_iterations": str(stored)}
-
-
-def stale(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> bool:
-    """Whether a stored run was computed otherwise than today's code computes its spec: other
-    numerics than the pin of today, or another config where its method reads it (``config_drift``)."""
-    recorded = RunStore(run_dir).read_manifest().get("numerics") or {}
-    if recorded.get("mode") != "pinned" or recorded.get("pin") != numerics.PIN:
-        return True
-    return bool(config_drift(run_dir, spec, scale, profile))
-
-
-def config_drift(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> list[str]:
-    """The dotted config keys a stored run records otherwise than the config today's code builds
-    for its spec (route keys included; its length aside, ``overrides``; the keys its method never
-    reads aside, ``methods.reads``: a teacher default changes no Goal GAN run, Covar-GMM's no
-    ALP-GMM run)."""
-    store = RunStore(run_dir)
-    today = _flat(config_of(spec, scale, profile, overrides(run_dir, spec, scale, profile)).to_dict())
-    stored = _flat(store.read_config().to_dict())
-    return sorted(key for key in set(today) | set(stored)
-                  if reads(spec.method, key) and today.get(key, _MISSING) != stored.get(key, _MISSING))
-
-
-_MISSING = object()
-
-
-def _flat(config: dict, prefix: str = "") -> dict[str, object]:
-    out: dict[str, object] = {}
-    for key, value in config.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
-def defaults_drift(run_dir: str | Path, spec: RunSpec, scale: str = SCALE, profile: str = PROFILE) -> list[str]:
-    """``config_drift`` without the route keys: the defaults a stored run was computed with that
-    today's code has changed."""
-    from goalgan_core.config import ROUTE_KEYS
-
-    return [key for key in config_drift(run_dir, spec, scale, profile) if key not in ROUTE_KEYS]
-
-
-def config_label(run_dir: str | Path) -> str:
-    """How a stored run's config stands against today's code, for the reports: "today's", or
-    "older" with the keys that differ (``config_drift``; the TRPO route keys as "TRPO route"),
-    e.g. "older (TRPO route, teacher.covar_components)"; "-" for a run of a method or task today's
-    code does not know. The run's spec, scale and profile come from its place in the tree
-    (``<scale>/<profile>/<task>/<method>/seed_N``)."""
-    from goalgan_core.config import ROUTE_KEYS
-
-    run = Path(run_dir)
-    env, dim = task_env_dim(run.parent.parent.name)
-    spec = RunSpec(env, run.parent.name, int(run.name.split("_", 1)[1]), dim if env == "point-nd" else None)
-    try:
-        drift = config_drift(run, spec, run.parents[3].name, run.parents[2].name)
-    except (GoalGANError, KeyError, TypeError, ValueError, IndexError):
-        return "-"
-    if not drift:
-        return "today's"
-    keys = (["TRPO route"] if any(k in ROUTE_KEYS for k in drift) else []) + [k for k in drift if k not in ROUTE_KEYS]
-    return f"older ({', '.join(keys)})"
 
 
 def stored_specs(results: str | Path, scale: str = SCALE, profile: str = PROFILE) -> list[RunSpec]:
@@ -247,15 +175,6 @@ def stale_status(results: str | Path, scale: str = SCALE, profile: str = PROFILE
         rows.append({"run": run_name(spec), "spec": spec, "done": max(0, stored_iterations(staged)),
                      "total": config_of(spec, scale, profile, extra).run.outer_iterations, "why": why(stored)})
     return rows
-
-
-def why(run_dir: str | Path) -> str:
-    """Why a stored run is stale, in the reports' words: its numerics where they are not today's
-    pin ("native", "pin 1"), its config where it is not today's ("older (TRPO route)")."""
-    label = numerics_of(RunStore(run_dir).read_manifest())
-    config = config_label(run_dir)
-    parts = ([] if label == f"pin {numerics.PIN}" else [label]) + ([] if config == "today's" else [config])
-    return "; ".join(parts) or "-"
 
 
 def recompute(results: str | Path, threads: int = 1, deadline: Optional[float] = None,

@@ -52,10 +52,10 @@ def _numerics(group: pd.DataFrame) -> str:
 
 
 def _config(group: pd.DataFrame) -> str:
-    """How the group's runs' configs stand against today's code (``canonical.config_label``):
+    """How the group's runs' configs stand against today's code (``staleness.config_label``):
     "today's", or the keys an older run records otherwise, per seed where they differ, so a cell
     computed with earlier defaults or routes says so."""
-    from goalgan_core.study.canonical import config_label
+    from goalgan_core.study.staleness import config_label
 
     return _per_seed(group, config_label, lambda label: (label != "today's", label))
 
