@@ -82,9 +82,9 @@ def config_label(run_dir: str | Path) -> str:
     from goalgan_core.config import ROUTE_KEYS
 
     run = Path(run_dir)
-    env, dim = task_env_dim(run.parent.parent.name)
-    spec = RunSpec(env, run.parent.name, int(run.name.split("_", 1)[1]), dim if env == "point-nd" else None)
     try:
+        env, dim = task_env_dim(run.parent.parent.name)
+        spec = RunSpec(env, run.parent.name, int(run.name.split("_", 1)[1]), dim if env == "point-nd" else None)
         drift = config_drift(run, spec, run.parents[3].name, run.parents[2].name)
     except (GoalGANError, KeyError, TypeError, ValueError, IndexError):
         return "-"
