@@ -9,8 +9,10 @@ scales (``smoke``, ``quick``, ``paper``) that fill these fields live in ``profil
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
+import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, Optional
@@ -565,7 +567,7 @@ class ExperimentConfig:
             unknown = set(raw) - known
             if unknown:
                 raise ConfigError(f"unknown key {f.name}.{sorted(unknown)[0]}; known keys: {', '.join(sorted(known))}")
-            hints = typing.get_type_hints(section_cls)
+            hints = _hints(section_cls)
             values = {k: coerce(v, hints[k], f"{f.name}.{k}") for k, v in raw.items()}
             sections[f.name] = section_cls(**values)
         return cls(**sections)
@@ -575,7 +577,15 @@ class ExperimentConfig:
 
 
 def _section_class(name: str) -> type:
-    return typing.get_type_hints(ExperimentConfig)[name]
+    return _hints(ExperimentConfig)[name]
+
+
+@functools.cache
+def _hints(cls: type) -> typing.Mapping[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class: the annotations are strings (``from
+    __future__ import annotations``), and evaluating them on every ``from_dict`` made building a
+    config cost 20 ms, most of the reports' reading of the 300 runs' configs."""
+    return types.MappingProxyType(typing.get_type_hints(cls))
 
 
 def coerce(value: Any, tp: Any, key: str) -> Any:
@@ -635,7 +645,7 @@ def resolve_key(key: str) -> tuple[str, str, Any]:
     section, name = key.split(".")
     if section not in sections:
         raise ConfigError(f"--set key {key!r}: unknown section {section!r}; choose one of {', '.join(sorted(sections))}")
-    hints = typing.get_type_hints(_section_class(section))
+    hints = _hints(_section_class(section))
     if name not in hints:
         raise ConfigError(f"--set key {key!r}: unknown key {name!r}; known keys of {section}: {', '.join(sorted(hints))}")
     return section, name, hints[name]
@@ -662,7 +672,7 @@ def config_keys() -> list[dict[str, str]]:
     rows = []
     for section in dataclasses.fields(ExperimentConfig):
         cls = _section_class(section.name)
-        hints, docs = typing.get_type_hints(cls), field_docs(cls)
+        hints, docs = _hints(cls), field_docs(cls)
         for f in dataclasses.fields(cls):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             tp = hints[f.name]

@@ -139,3 +139,51 @@ def test_the_trimmed_mean_is_rliables_iqm_and_scipys_trim_mean_bit_for_bit():
             assert trimmed_mean(scores) == metrics.aggregate_iqm(scores) == trim_mean(scores, 0.25, axis=None)
     curves = rng.uniform(0, 1, size=(35, 11))  # the sample-efficiency curves: runs x points, over axis 0
     assert np.array_equal(trimmed_mean(curves, axis=0), trim_mean(curves, 0.25, axis=0))
+
+
+def _same_estimates(ours, theirs):
+    (p_ours, i_ours), (p_theirs, i_theirs) = ours, theirs
+    assert list(p_ours) == list(p_theirs)
+    for key in p_theirs:
+        assert np.asarray(p_ours[key]).tobytes() == np.asarray(p_theirs[key]).tobytes(), key
+        assert np.asarray(i_ours[key]).shape == np.asarray(i_theirs[key]).shape, key
+        assert np.asarray(i_ours[key]).tobytes() == np.asarray(i_theirs[key]).tobytes(), key
+
+
+@pytest.mark.parametrize("runs,tasks", [(5, 7), (3, 2), (12, 5), (2, 1)])
+def test_every_bootstrap_is_rliables_bit_for_bit(runs, tasks):
+    """stats.interval_estimates evaluates each statistic over all resamples at once; its points and
+    intervals must be those of rliable's own loop (get_interval_estimates, create_performance_profile)
+    on the same scores: several methods in one call (the generator runs on from key to key), ties,
+    unequal runs in P(X > Y), 3-dim curves, and the per-column intervals of bootstrap_ci."""
+    from rliable import library
+
+    from goalgan_core.study.stats import bootstrap_ci, global_seed, interval_estimates
+
+    reps, rng = 300, np.random.default_rng(runs * 10 + tasks)
+
+    def rliable(data, statistic, seed=0):
+        with global_seed(seed):
+            return library.get_interval_estimates(data, statistic, reps=reps, random_state=np.random.RandomState(seed))
+
+    scores = {f"m{i}": np.round(rng.uniform(0, 1, (runs, tasks)) * 50) / 50 for i in range(3)}
+    scores["m1"][:, 0] = scores["m0"][:, 0]
+    _same_estimates(interval_estimates(scores, aggregate._aggregates, aggregate._aggregates_batched, reps=reps),
+                    rliable(scores, aggregate._aggregates))
+    pairs = {"equal runs": (scores["m0"], scores["m1"]), "same scores": (scores["m2"], scores["m2"].copy()),
+             "unequal runs": (scores["m1"], np.round(rng.uniform(0, 1, (runs + 2, tasks)), 1))}
+    _same_estimates(interval_estimates(pairs, aggregate.probability_of_improvement, aggregate._improvement_batched,
+                                       reps=reps), rliable(pairs, aggregate.probability_of_improvement))
+    taus = np.linspace(0, 1, 21)
+    with global_seed(0):
+        theirs = library.create_performance_profile(scores, taus, reps=reps)
+    _same_estimates(aggregate.performance_profiles(scores, taus, reps=reps), theirs)
+    curves = {k: np.round(rng.uniform(0, 1, (runs, tasks, 11)), 2) for k in scores}
+    iqm_per_point = lambda s: aggregate.trimmed_mean(s.reshape(-1, s.shape[-1]), axis=0)  # noqa: E731
+    batched = lambda s: aggregate.trimmed_mean(s.reshape(len(s), -1, s.shape[-1]), axis=1)  # noqa: E731
+    _same_estimates(interval_estimates(curves, iqm_per_point, batched, reps=reps), rliable(curves, iqm_per_point))
+    seeds = rng.uniform(0, 1, (max(runs, 2), 40))
+    for statistic in (np.mean, np.median):
+        _, lower, upper = bootstrap_ci(seeds, statistic=statistic, reps=reps, random_state=3)
+        want = rliable({"scores": seeds}, lambda x: statistic(x, axis=0), seed=3)[1]["scores"]
+        assert lower.tobytes() == want[0].tobytes() and upper.tobytes() == want[1].tobytes()

@@ -193,6 +193,22 @@ def test_a_notebook_with_its_defaults_computes_nothing_and_says_how_to(tmp_path)
     assert "\n" not in str(err.value) and not any(tmp_path.iterdir())  # nothing started
 
 
+def test_a_figure_whose_runs_are_finished_reads_them_without_pricing_any(monkeypatch):
+    """Pricing reads every stored run of the tasks and methods concerned (budget.projection); a
+    figure whose runs are all finished (the shipped quick runs) needs none of it."""
+    from goalgan_core.study import budget
+    from goalgan_core.study.figures import runs
+    from goalgan_core.study.grid import RunSpec
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("priced runs that are finished")
+
+    monkeypatch.setattr(budget, "projection", refuse)
+    specs = [RunSpec("point-nd", "uniform", seed, 2) for seed in (0, 1)]
+    metrics = runs(specs, "quick", "code", repo_root() / "results")
+    assert sorted(metrics["seed"].unique()) == [0, 1] and metrics["finished"].all()
+
+
 @pytest.mark.slow
 def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_path):
     """supp12 with ``unfinished``: a Goal GAN run halfway through is drawn as far as it got, the

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
-from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, SEED, global_seed
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, SEED, global_seed, interval_estimates
 
 AGGREGATES = ("IQM", "mean", "median", "optimality gap")
 
@@ -92,17 +92,25 @@ def _aggregates(scores: np.ndarray) -> np.ndarray:
                      metrics.aggregate_median(scores), metrics.aggregate_optimality_gap(scores, 1.0)])
 
 
-def _intervals(score_dict: dict, func) -> tuple[dict, dict]:
-    from rliable import library
+def _aggregates_batched(scores: np.ndarray) -> np.ndarray:
+    """``_aggregates`` of each resample of a (reps x runs x tasks) stack, (reps x 4), the same
+    bits: rliable's IQM, mean, median and optimality gap over each resample's axes."""
+    flat = scores.reshape(len(scores), -1)
+    task_means = np.mean(scores, axis=1)
+    return np.column_stack([trimmed_mean(flat, axis=-1), np.mean(task_means, axis=-1),
+                            np.median(task_means, axis=-1), 1.0 - np.mean(np.minimum(flat, 1.0), axis=-1)])
 
-    with global_seed(SEED):
-        return library.get_interval_estimates(score_dict, func, reps=REPS, random_state=np.random.RandomState(SEED))
+
+def _intervals(score_dict: dict, func, batched) -> tuple[dict, dict]:
+    """Points and 95% stratified bootstrap intervals (``stats.interval_estimates``: rliable's,
+    the statistic over all resamples at once)."""
+    return interval_estimates(score_dict, func, batched, reps=REPS, seed=SEED)
 
 
 def aggregate_table(matrices: dict[str, np.ndarray]) -> pd.DataFrame:
     """Per method: IQM, mean, median and optimality gap of final coverage across the tasks, each
     with its 95% stratified bootstrap interval (``*_lo``, ``*_hi``)."""
-    points, intervals = _intervals(matrices, _aggregates)
+    points, intervals = _intervals(matrices, _aggregates, _aggregates_batched)
     rows = []
     for method in matrices:
         row = {"method": method}
@@ -128,23 +136,45 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
     return float(np.mean(list(per_task)))
 
 
+def _improvement_batched(scores_x: np.ndarray, scores_y: np.ndarray) -> np.ndarray:
+    """``probability_of_improvement`` of each resample of two (reps x runs x tasks) stacks, (reps,),
+    the same bits (integer counts, then the same per-task operations and mean over tasks)."""
+    x, y = scores_x[:, :, None, :], scores_y[:, None, :, :]
+    greater, ties = (x > y).sum(axis=(1, 2)), (x == y).sum(axis=(1, 2))
+    per_task = (greater + 0.5 * ties) / (scores_x.shape[1] * scores_y.shape[1])
+    if scores_x.shape[1] == scores_y.shape[1]:
+        per_task = np.where((scores_x == scores_y).all(axis=1), 0.5, per_task)
+    return np.mean(per_task, axis=-1)
+
+
 def improvement_table(matrices: dict[str, np.ndarray], pairs: Sequence[tuple[str, str]]) -> pd.DataFrame:
     """P(X > Y) for each pair (X, Y): the probability that a run of X on a task has higher final
     coverage than one of Y (ties count half), averaged over the tasks, with its interval."""
     data = {f"{x},{y}": (matrices[x], matrices[y]) for x, y in pairs}
-    points, intervals = _intervals(data, probability_of_improvement)
+    points, intervals = _intervals(data, probability_of_improvement, _improvement_batched)
     return pd.DataFrame([{"X": x, "Y": y, "P(X > Y)": float(np.squeeze(points[f"{x},{y}"])),
                           "lo": float(intervals[f"{x},{y}"][0].squeeze()), "hi": float(intervals[f"{x},{y}"][1].squeeze())}
                          for x, y in pairs])
 
 
-def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray) -> tuple[dict, dict]:
-    """rliable's run-score distributions: per method, the share of runs (all tasks) whose final
-    coverage exceeds each threshold, and its interval."""
+def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray, reps: int = REPS
+                         ) -> tuple[dict, dict]:
+    """rliable's run-score distributions (``library.create_performance_profile``, whose bootstrap
+    takes numpy's global generator as it stands, here seeded by ``global_seed``): per method, the
+    share of runs (all tasks) whose final coverage exceeds each threshold, and its interval."""
     from rliable import library
 
+    taus = np.asarray(thresholds, dtype=np.float64)
+
+    def profile(scores: np.ndarray) -> np.ndarray:
+        return library.score_distributions(scores, taus)
+
+    def batched(scores: np.ndarray) -> np.ndarray:  # shares of runs: exact counts over the same n
+        flat = scores.reshape(len(scores), -1)
+        return np.mean(flat[:, :, None] > taus, axis=1)
+
     with global_seed(SEED):
-        return library.create_performance_profile(matrices, thresholds, reps=REPS)
+        return interval_estimates(matrices, profile, batched, reps=reps, seed=None)
 
 
 CURVE_AXES = ("outer_iteration", "env_steps")
@@ -181,7 +211,8 @@ def budget_curves(metrics: pd.DataFrame, methods: Sequence[str], tasks: Sequence
                               for k, r in used.items() if k[:2] == (task, method)]) for task in tasks]
         curves[method] = np.stack(per_task, axis=1)  # runs x tasks x points
     # rliable's aggregate_iqm (scipy's 25% trimmed mean of all runs of all tasks), for every point at once
-    return _intervals(curves, lambda s: trimmed_mean(s.reshape(-1, s.shape[-1]), axis=0))
+    return _intervals(curves, lambda s: trimmed_mean(s.reshape(-1, s.shape[-1]), axis=0),
+                      lambda s: trimmed_mean(s.reshape(len(s), -1, s.shape[-1]), axis=1))
 
 
 TEACHER_COMPARISON = ("goal-gan", *BEYOND_METHODS, *BEYOND_VARIANTS, "uniform")

@@ -113,17 +113,20 @@ def numerics_table(data: dict) -> str:
 
 
 def aggregate_table(data: dict) -> str:
-    """``benchmarks/aggregate.py``: the teachers' bootstraps, rliable's statistics against ours."""
+    """``benchmarks/aggregate.py``: the study's bootstraps, rliable's against ours."""
     shape = data["shape"]
     lines = [machine_line(data) + f" Shape: {shape['runs']} runs x {shape['tasks']} tasks, {shape['methods']} "
-             f"methods, {shape['pairs']} pairs, {shape['resamples']} resamples; medians of "
-             f"{len(data['aggregates']['times']['ours'])}.", "",
-             "| bootstrap | rliable's statistics | ours | ratio | bit for bit |", "| --- | --- | --- | --- | --- |"]
+             f"methods, {shape['pairs']} pairs, {shape['thresholds']} thresholds, {shape['resamples']} "
+             f"resamples; medians of {len(data['aggregates']['times']['ours'])}.", "",
+             "| bootstrap | rliable | ours | ratio | bit for bit |", "| --- | --- | --- | --- | --- |"]
     for key, name in (("probability_of_improvement", f"P(X > Y), {shape['pairs']} pairs"),
-                      ("aggregates", f"aggregates, {shape['methods']} methods")):
+                      ("aggregates", f"aggregates, {shape['methods']} methods"),
+                      ("performance_profiles", f"performance profiles, {shape['methods']} methods")):
+        if key not in data:
+            continue
         b = data[key]
-        lines.append(f"| {name} | {b['rliable_s']:.2f} s ({_span(b['times']['rliable'])}) | {b['ours_s']:.2f} s "
-                     f"({_span(b['times']['ours'])}) | **{b['speedup']:.1f}x** | {'yes' if b['identical'] else 'no'} |")
+        lines.append(f"| {name} | {b['rliable_s']:.2f} s ({_span(b['times']['rliable'])}) | {b['ours_s']:.3f} s "
+                     f"({_span(b['times']['ours'], 3)}) | **{b['speedup']:.0f}x** | {'yes' if b['identical'] else 'no'} |")
     return "\n".join(lines)
 
 

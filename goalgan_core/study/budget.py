@@ -51,15 +51,26 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
     """The run list with each run's state and projected seconds, and the projected total
     (``projection``: measured here, priced by its env steps from another scale, or the task's table)."""
     per_itr, sources = projection(specs, scale, profile, out)
+    table = states(specs, scale, profile, out, overrides)
+    if not len(table):
+        return table, 0.0
+    table["projected_s"] = [left * per_itr[spec] for spec, left in zip(specs, table.pop("left"))]
+    table["source"] = [sources[spec] for spec in specs]
+    return table, float(table["projected_s"].sum())
+
+
+def states(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
+           overrides: Optional[dict[str, str]] = None) -> pd.DataFrame:
+    """Each run's state ('done', 'partial', 'new'), outer iterations stored of its total, and
+    iterations left (``left``), without ``dry_run``'s pricing, which reads every stored run of the
+    tasks and methods concerned (a figure whose runs are all finished needs none of it)."""
     rows = []
     for spec in specs:
         total = config_of(spec, scale, profile, overrides).run.outer_iterations
         done = max(0, stored_iterations(run_path(out, scale, profile, spec)))
         state = "done" if done >= total else ("partial" if done > 0 else "new")
-        rows.append({"run": run_name(spec), "state": state, "iterations": f"{done}/{total}",
-                     "projected_s": max(0, total - done) * per_itr[spec], "source": sources[spec]})
-    table = pd.DataFrame(rows)
-    return table, float(table["projected_s"].sum()) if len(table) else 0.0
+        rows.append({"run": run_name(spec), "state": state, "iterations": f"{done}/{total}", "left": max(0, total - done)})
+    return pd.DataFrame(rows)
 
 
 def measured(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path) -> dict[tuple[str, str], dict]:
