@@ -17,9 +17,9 @@ $(VENV)/.installed: pyproject.toml constraints.txt scripts/setup_venv.sh
 venv: $(VENV)/.installed
 
 # the suite on $(TEST_WORKERS) pytest-xdist workers; tests sharing an expensive fixture form a group
-# (xdist_group) that one worker runs, the longest first (tests/conftest.py)
+# (xdist_group) that one worker runs, the longest first (tests/conftest.py); ends with the 15 slowest tests
 test: venv
-	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+	$(VENV)/bin/python -m pytest -q -rs -p no:cacheprovider --durations=15 -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 # ends with two checks whose verdicts are printed (docs/figures.md): the reference runs recomputed
 # bit for bit under the numerics pin, and the first outer iteration of the shipped run the README's
