@@ -306,10 +306,14 @@ def test_each_paper_budget_ant_seed_is_read_against_the_papers_curve():
             for i in range(301)]
     rows += [{"task": "ant-maze", "method": "oracle", "seed": 0, "outer_iteration": i, "coverage": oracle(i)}
              for i in range(215)]
+    uniform = paper("uniform", "baselines")  # 0.05 below its curve
+    rows += [{"task": "ant-maze", "method": "uniform", "seed": 0, "outer_iteration": i, "coverage": uniform(i) - 0.05}
+             for i in range(301)]
     table = ant_seed_table(pd.DataFrame(rows)).set_index("method")
-    assert list(table.index) == ["goal-gan", "oracle"]  # Fig. 2's legend order
+    assert list(table.index) == ["goal-gan", "uniform", "oracle"]  # Fig. 2's legend order
     gg = table.loc["goal-gan"]
-    assert gg["apart"] == "0.100"
+    assert gg["apart"] == "0.100" and gg["above"] == "+0.100"
+    assert table.loc["uniform", "apart"] == "0.050" and table.loc["uniform", "above"] == "-0.050"
     assert gg["coverage at 50 / 150 / 300"] == " / ".join(f"{goal_gan(i) + 0.1:.2f}" for i in (50, 150, 300))
     assert gg["paper at 50 / 150 / 300"] == " / ".join(f"{goal_gan(i):.2f}" for i in (50, 150, 300))
     assert gg["last 10"] == f"{np.mean([goal_gan(i) + 0.1 for i in range(291, 301)]):.2f}"

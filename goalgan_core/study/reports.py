@@ -184,15 +184,18 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
     ``ANT_SEED_ITERATIONS`` (or the last iteration it reached, marked), the mean of its last 10
     iterations, its numerics and its config (``_config``); at the paper scale also the paper's
     mean curve of its method (Fig. 2, ``reproduction.paper_curves``) at the same iterations
-    (linear between its digitised points) and 'apart', the mean absolute difference from that curve over its points from 10 to
-    the run's last. With 1-3 seeds a method, a reader needs each seed, not only their mean."""
+    (linear between its digitised points), 'apart', the mean absolute difference from that curve
+    over its points from 10 to the run's last, and 'above', the mean signed difference over the
+    same points (negative: below the paper's curve), which says whether a method's seeds lie above
+    the paper as Goal GAN's do or on both sides of it. With 1-3 seeds a method, a reader needs each
+    seed, not only their mean."""
     from goalgan_core.study.reproduction import paper_curves
 
     iterations = ANT_SEED_ITERATIONS[scale]
     at_text = " / ".join(str(i) for i in iterations)
     against_paper = scale == "paper"
     columns = ["task", "method", "seed", f"coverage at {at_text}", "last 10",
-               *([f"paper at {at_text}", "apart"] if against_paper else []), "numerics", "config"]
+               *([f"paper at {at_text}", "apart", "above"] if against_paper else []), "numerics", "config"]
     curves = paper_curves() if against_paper else None
     order = {m: i for i, m in enumerate(ANT_METHOD_ORDER)}
     ant = metrics[metrics["task"].isin(("ant-maze", "free-ant")) & metrics["method"].isin(ANT_METHOD_ORDER)] \
@@ -216,7 +219,9 @@ def ant_seed_table(metrics: pd.DataFrame, scale: str = "paper") -> pd.DataFrame:
         if against_paper:
             span = curve[(curve.index >= 10) & (curve.index <= last)]
             row[f"paper at {at_text}"] = " / ".join(paper)
-            row["apart"] = f"{(run.loc[span.index] - span).abs().mean():.3f}" if len(span) else "-"
+            difference = run.loc[span.index] - span
+            row["apart"] = f"{difference.abs().mean():.3f}" if len(span) else "-"
+            row["above"] = f"{difference.mean():+.3f}" if len(span) else "-"
         rows.append(row)
     return pd.DataFrame(rows, columns=columns)
 
