@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from goalgan_core.methods import BEYOND_METHODS, BEYOND_VARIANTS
-from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, SEED, global_seed, interval_estimates
+from goalgan_core.study.stats import MIN_SEEDS_FOR_CI, REPS, SEED, interval_estimates
 
 AGGREGATES = ("IQM", "mean", "median", "optimality gap")
 
@@ -160,7 +160,7 @@ def improvement_table(matrices: dict[str, np.ndarray], pairs: Sequence[tuple[str
 def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray, reps: int = REPS
                          ) -> tuple[dict, dict]:
     """rliable's run-score distributions (``library.create_performance_profile``, whose bootstrap
-    takes numpy's global generator as it stands, here seeded by ``global_seed``): per method, the
+    takes numpy's global generator as it stands, here seeded as every bootstrap is): per method, the
     share of runs (all tasks) whose final coverage exceeds each threshold, and its interval."""
     from rliable import library
 
@@ -173,8 +173,7 @@ def performance_profiles(matrices: dict[str, np.ndarray], thresholds: np.ndarray
         flat = scores.reshape(len(scores), -1)
         return np.mean(flat[:, :, None] > taus, axis=1)
 
-    with global_seed(SEED):
-        return interval_estimates(matrices, profile, batched, reps=reps, seed=None)
+    return interval_estimates(matrices, profile, batched, reps=reps, seed=SEED)
 
 
 CURVE_AXES = ("outer_iteration", "env_steps")

@@ -49,7 +49,7 @@ BOOTSTRAP = f"95% percentile bootstrap, {REPS} resamples, random_state={SEED}"
 
 
 def interval_estimates(score_dict: dict, statistic, batched, reps: int = REPS, size: float = 0.95,
-                       seed: int | None = SEED) -> tuple[dict, dict]:
+                       seed: int = SEED) -> tuple[dict, dict]:
     """rliable's ``library.get_interval_estimates(score_dict, statistic, reps=reps,
     confidence_interval_size=size)`` (stratified percentile bootstrap) under ``global_seed(seed)``,
     with the same resamples and bits, but ``statistic`` evaluated over all resamples at once.
@@ -62,11 +62,9 @@ def interval_estimates(score_dict: dict, statistic, batched, reps: int = REPS, s
     ``batched(*resampled)`` takes each array with a leading axis of ``reps`` resamples and returns
     (reps,) or (reps, k): per resample what ``statistic`` returns, bit for bit. The resamples are
     rliable's own draws (``np.random.choice`` of run indices from numpy's global generator, per
-    resample, per array, key after key), and the interval is arch's percentile rule.
-    ``seed`` None: the global generator as it stands (rliable's performance profiles pass no
-    random state; the study calls them under ``global_seed`` all the same)."""
+    resample, per array, key after key), and the interval is arch's percentile rule."""
     points, intervals = {}, {}
-    with global_seed(seed) if seed is not None else contextlib.nullcontext():
+    with global_seed(seed):
         for key, scores in score_dict.items():
             arrays = (scores,) if isinstance(scores, np.ndarray) else tuple(scores)
             points[key] = statistic(*arrays)
