@@ -209,6 +209,31 @@ def test_a_figure_whose_runs_are_finished_reads_them_without_pricing_any(monkeyp
     assert sorted(metrics["seed"].unique()) == [0, 1] and metrics["finished"].all()
 
 
+def test_a_figure_prices_only_its_missing_runs(monkeypatch, tmp_path):
+    """One of the figure's two runs is finished (a shipped quick run), the other missing: only the
+    missing one is priced, and the error gives its projection."""
+    import shutil
+
+    from goalgan_core.errors import GoalGANError
+    from goalgan_core.study import budget
+    from goalgan_core.study.figures import runs
+    from goalgan_core.study.grid import RunSpec
+
+    shutil.copytree(repo_root() / "results" / "quick" / "code" / "point-nd-2" / "uniform" / "seed_0",
+                    tmp_path / "quick" / "code" / "point-nd-2" / "uniform" / "seed_0")
+    priced = []
+
+    def projection(specs, *args):
+        priced.extend(specs)
+        return {s: 3600.0 for s in specs}, {s: "test" for s in specs}
+
+    monkeypatch.setattr(budget, "projection", projection)
+    specs = [RunSpec("point-nd", "uniform", seed, 2) for seed in (0, 1)]
+    with pytest.raises(GoalGANError, match=r"1 of 2 runs .*first point-nd-2/uniform/seed_1.*projected 100.0 h"):
+        runs(specs, "quick", "code", tmp_path)
+    assert priced == [specs[1]]
+
+
 @pytest.mark.slow
 def test_multipath_curves_draw_runs_in_progress_and_say_which_are_missing(tmp_path):
     """supp12 with ``unfinished``: a Goal GAN run halfway through is drawn as far as it got, the

@@ -57,6 +57,31 @@ def test_docs_fidelity_says_how_each_ablations_runs_were_computed():
     assert body == results_doc.ablation_rows(repo_root() / "results" / "ablations")
 
 
+def test_docs_fidelity_tables_the_ant_seeds_offsets_from_the_committed_report():
+    from goalgan_core.study import results_doc
+    from goalgan_core.study.figures import repo_root
+
+    text = (repo_root() / "docs" / "fidelity.md").read_text()
+    body = text.split(results_doc.begin("ant-paper-offsets"))[1].split(results_doc.end("ant-paper-offsets"))[0]
+    assert body.strip() == results_doc.ant_offset_rows(repo_root() / "paper_figures")
+    assert "| ant-maze | goal-gan |" in body
+
+
+def test_the_offsets_table_averages_each_methods_seeds_and_gives_their_spread(tmp_path):
+    import pandas as pd
+
+    from goalgan_core.study.results_doc import ant_offset_rows
+
+    (tmp_path / "paper").mkdir()
+    pd.DataFrame({"task": ["ant-maze"] * 4, "method": ["goal-gan", "goal-gan", "goal-gan", "oracle"],
+                  "seed": ["0", "1", "2", "0"], "above": ["+0.100", "+0.050", "-0.030", "-"]}
+                 ).to_csv(tmp_path / "paper" / "ANT_SEEDS.csv", index=False)
+    rows = ant_offset_rows(tmp_path).splitlines()
+    # (0.10 + 0.05 - 0.03) / 3 = +0.040, spread 0.10 - (-0.03) = 0.130; the oracle row has no offset
+    assert rows[2:] == ["| ant-maze | goal-gan | 0, 1, 2 | +0.100, +0.050, -0.030 | +0.040 | 0.130 |"]
+    assert ant_offset_rows(tmp_path / "nothing") == "(no finished paper-budget Ant run)"
+
+
 def test_the_ablations_table_groups_runs_by_ablation_and_scale(tmp_path):
     from goalgan_core.cli import main
     from goalgan_core.study.results_doc import ablation_rows

@@ -50,13 +50,21 @@ def dry_run(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,
             overrides: Optional[dict[str, str]] = None) -> tuple[pd.DataFrame, float]:
     """The run list with each run's state and projected seconds, and the projected total
     (``projection``: measured here, priced by its env steps from another scale, or the task's table)."""
-    per_itr, sources = projection(specs, scale, profile, out)
-    table = states(specs, scale, profile, out, overrides)
+    table = priced(states(specs, scale, profile, out, overrides), specs, scale, profile, out)
+    return table, float(table["projected_s"].sum()) if len(table) else 0.0
+
+
+def priced(table: pd.DataFrame, specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path
+           ) -> pd.DataFrame:
+    """``states``' table of ``specs`` with each run's projected seconds for the iterations it has
+    left (``projected_s``, the ``left`` column consumed) and where its price comes from (``source``)."""
     if not len(table):
-        return table, 0.0
+        return table
+    per_itr, sources = projection(specs, scale, profile, out)
+    table = table.copy()
     table["projected_s"] = [left * per_itr[spec] for spec, left in zip(specs, table.pop("left"))]
     table["source"] = [sources[spec] for spec in specs]
-    return table, float(table["projected_s"].sum())
+    return table
 
 
 def states(specs: Sequence[RunSpec], scale: str, profile: str, out: str | Path,

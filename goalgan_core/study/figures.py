@@ -80,7 +80,7 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
     cost; otherwise they are a one-line error saying how to compute them, unless ``unfinished``:
     then the runs are read as far as they got (``in_progress`` says which), and missing ones left
     out. A failed run raises."""
-    from goalgan_core.study.budget import dry_run, states
+    from goalgan_core.study.budget import priced, states
 
     table = states(specs, scale, profile, results_dir)
     missing = int((table["state"] != "done").sum()) if len(table) else 0
@@ -92,8 +92,10 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
             raise GoalGANError(f"none of the {len(specs)} runs this figure needs has started in {results_dir}")
         return metrics
     if missing:  # priced only here: the projection reads every stored run of these tasks and methods
-        seconds = dry_run([s for s, state in zip(specs, table["state"]) if state != "done"], scale, profile,
-                          results_dir)[1]
+        unfinished_runs = table["state"] != "done"
+        seconds = float(priced(table[unfinished_runs].reset_index(drop=True),
+                               [s for s, left in zip(specs, unfinished_runs) if left], scale, profile,
+                               results_dir)["projected_s"].sum())
     if missing and not compute:
         first = table.loc[table["state"] != "done", "run"].iloc[0]
         raise GoalGANError(

@@ -154,8 +154,9 @@ def write_reports(results_dir: Path, scale: str, figure_dir: Path, log=print, me
         if results_doc.update_ant(repo_root() / "docs" / "ant.md", figures_root):
             log("docs/ant.md: its tables of the Ant seeds and costs rewritten from ANT_SEEDS.csv and ANT_COSTS.csv")
         ablations = Path(results_dir) / "ablations"
-        if ablations.is_dir() and results_doc.update_fidelity(repo_root() / "docs" / "fidelity.md", ablations):
-            log("docs/fidelity.md: its table of the ablations' numerics and routes rewritten from results/ablations")
+        if results_doc.update_fidelity(repo_root() / "docs" / "fidelity.md", ablations, figures_root):
+            log("docs/fidelity.md: its tables of the ablations' numerics and routes and of the Ant seeds' offsets "
+                "rewritten from results/ablations and ANT_SEEDS.csv")
 
 
 def read_table(path: Path) -> pd.DataFrame:

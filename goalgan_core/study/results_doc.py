@@ -199,6 +199,24 @@ def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in table.itertuples(index=False)])
 
 
+def ant_offset_rows(figures_root: Path) -> str:
+    """docs/fidelity.md's table of how far each method's paper-budget Ant seeds lie from the
+    paper's mean curve: per task and method, the signed offset of each finished seed ('above' of
+    ``reports.ant_seed_table``: our curve minus the paper's, iterations 10 to the run's last), their
+    mean and their spread, so the prose that reads the offset never quotes a number by hand."""
+    path = report_path(figures_root, "paper", "ANT_SEEDS.csv")
+    table = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
+    table = table[table["above"] != "-"] if len(table) else table
+    if table.empty:
+        return "(no finished paper-budget Ant run)"
+    lines = ["| task | method | seeds | above, per seed | mean | spread |", "| --- | --- | --- | --- | --- | --- |"]
+    for (task, method), rows in table.groupby(["task", "method"], sort=False):
+        above = rows["above"].astype(float)
+        lines.append(f"| {task} | {method} | {', '.join(rows['seed'])} | {', '.join(rows['above'])} | "
+                     f"{above.mean():+.3f} | {f'{above.max() - above.min():.3f}' if len(rows) > 1 else '-'} |")
+    return "\n".join(lines)
+
+
 def ant_cost_rows(figures_root: Path) -> str:
     """docs/ant.md's table of what each method's quick Ant outer iteration costs:
     ``paper_figures/ANT_COSTS.csv`` (``costs.method_costs``) as ``goalgan costs`` prints it."""
@@ -219,5 +237,8 @@ def update_ant(doc: Path, figures_root: Path) -> bool:
     return rewrite(doc, ant_tables(figures_root))
 
 
-def update_fidelity(doc: Path, ablations: Path) -> bool:
-    return rewrite(doc, {"ablations": ablation_rows(ablations)})
+def update_fidelity(doc: Path, ablations: Path, figures_root: Path) -> bool:
+    blocks = {"ant-paper-offsets": ant_offset_rows(figures_root)}
+    if Path(ablations).is_dir():
+        blocks["ablations"] = ablation_rows(ablations)
+    return rewrite(doc, blocks)
