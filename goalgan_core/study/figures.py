@@ -83,21 +83,20 @@ def runs(specs: Sequence[RunSpec], scale: str, profile: str, results_dir: str | 
     from goalgan_core.study.budget import priced, states
 
     table = states(specs, scale, profile, results_dir)
-    missing = int((table["state"] != "done").sum()) if len(table) else 0
+    pending = (table["state"] != "done") if len(table) else pd.Series(dtype=bool)
+    missing = int(pending.sum())
     if missing and unfinished and not compute:
-        for row in table[table["state"] != "done"].itertuples():
+        for row in table[pending].itertuples():
             log(f"{row.run}: {'not started' if row.state == 'new' else 'in progress'}, {row.iterations} outer iterations")
         metrics = load_runs(results_dir, scale, profile, runs=specs)
         if metrics.empty:
             raise GoalGANError(f"none of the {len(specs)} runs this figure needs has started in {results_dir}")
         return metrics
     if missing:  # priced only here: the projection reads every stored run of these tasks and methods
-        unfinished_runs = table["state"] != "done"
-        seconds = float(priced(table[unfinished_runs].reset_index(drop=True),
-                               [s for s, left in zip(specs, unfinished_runs) if left], scale, profile,
-                               results_dir)["projected_s"].sum())
+        seconds = float(priced(table[pending].reset_index(drop=True), [s for s, p in zip(specs, pending) if p],
+                               scale, profile, results_dir)["projected_s"].sum())
     if missing and not compute:
-        first = table.loc[table["state"] != "done", "run"].iloc[0]
+        first = table.loc[pending, "run"].iloc[0]
         raise GoalGANError(
             f"{missing} of {len(specs)} runs this figure needs are not finished in {results_dir} ({scale} scale, "
             f"{profile} profile; first {first}): set compute = True in the parameters cell to compute them "

@@ -176,13 +176,18 @@ def update(doc: Path, figures_root: Path) -> bool:
     return rewrite(doc, tables(figures_root))
 
 
+def _ant_seeds(figures_root: Path, scale: str) -> pd.DataFrame:
+    """The scale's ``ANT_SEEDS.csv`` as text cells; empty where the report is not written."""
+    path = report_path(figures_root, scale, "ANT_SEEDS.csv")
+    return pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
+
+
 def ant_seed_rows(figures_root: Path, scale: str = "paper") -> str:
     """docs/ant.md's tables of the Ant runs from the scale's ``ANT_SEEDS.csv``
     (``reports.ant_seed_table``): at the paper scale one row per finished seed against the
     paper's curve; at the quick scale, where every method has seeds 0-1 on both tasks, a method
     a row and a task's seed a column (numerics per run are in docs/results.md's ant-quick table)."""
-    path = report_path(figures_root, scale, "ANT_SEEDS.csv")
-    table = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
+    table = _ant_seeds(figures_root, scale)
     if table.empty:
         return f"(no finished {scale}-scale Ant run)"
     if scale == "quick":
@@ -204,8 +209,7 @@ def ant_offset_rows(figures_root: Path) -> str:
     paper's mean curve: per task and method, the signed offset of each finished seed ('above' of
     ``reports.ant_seed_table``: our curve minus the paper's, iterations 10 to the run's last), their
     mean and their spread, so the prose that reads the offset never quotes a number by hand."""
-    path = report_path(figures_root, "paper", "ANT_SEEDS.csv")
-    table = pd.read_csv(path, dtype=str, keep_default_na=False) if path.exists() else pd.DataFrame()
+    table = _ant_seeds(figures_root, "paper")
     table = table[table["above"] != "-"] if len(table) else table
     if table.empty:
         return "(no finished paper-budget Ant run)"
